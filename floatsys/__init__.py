@@ -1,0 +1,53 @@
+"""floatsys: time-domain simulation of floating multibody systems in waves.
+
+The flow is one-way: hydro data -> fitted radiation -> system ODE -> simulate | FMU | optimal
+control. Public names are imported lazily so that ``import floatsys`` stays cheap and has no
+side effects.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it
+_EXPORTS: dict[str, str] = {
+    "read_hydro": "floatsys.io.dispatch",
+    "make_hydro": "floatsys.hydro.data",
+    "radiation_irf": "floatsys.hydro.irf",
+    "excitation_irf": "floatsys.hydro.irf",
+    "fit_radiation": "floatsys.hydro.prony",
+    "RadiationFit": "floatsys.hydro.statespace",
+    "read_ss": "floatsys.io.openfast_ss",
+    "write_ss": "floatsys.io.openfast_ss",
+    "RegularWave": "floatsys.waves",
+    "IrregularWave": "floatsys.waves",
+    "ElevationSeries": "floatsys.waves",
+    "Body": "floatsys.bodies",
+    "Tether": "floatsys.connections",
+    "LinearPTO": "floatsys.connections",
+    "System": "floatsys.system",
+    "simulate": "floatsys.simulate",
+    "load_results": "floatsys.results",
+    "save_results": "floatsys.results",
+    "export_fmu": "floatsys.fmu.export",
+    "sweep": "floatsys.sweep",
+    "FloatsysError": "floatsys.errors",
+}
+
+__all__ = ["__version__", *sorted(_EXPORTS)]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'floatsys' has no attribute {name!r}")
+    value = getattr(import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

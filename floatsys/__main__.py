@@ -1,0 +1,5 @@
+import sys
+
+from floatsys.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""Sub-commands of the ``floatsys`` CLI, one module each (see floatsys.cli)."""

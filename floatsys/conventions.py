@@ -1,0 +1,48 @@
+"""Conventions shared by every floatsys module: DOF names and order, units, time convention.
+
+- Six DOFs per body, in this order: surge, sway, heave, roll, pitch, yaw (WAMIT order).
+- DOF labels are ``"<body>.<dof>"``, e.g. ``"buoy.heave"``; body n owns global DOFs 6n..6n+5.
+- SI units throughout; rotations in rad; wave directions in rad (0 = travelling towards +x).
+- Time convention exp(+i w t): a wave elevation Re(a e^{i w t}) at the origin gives the force
+  Re(a X e^{i w t}).
+- There is no default water density: hydro readers need it from the file or the caller.
+"""
+
+from __future__ import annotations
+
+DOF_NAMES: tuple[str, ...] = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+TRANSLATIONAL_DOFS: tuple[str, ...] = DOF_NAMES[:3]
+ROTATIONAL_DOFS: tuple[str, ...] = DOF_NAMES[3:]
+
+#: Unit of a displacement in each DOF.
+DOF_POSITION_UNITS: dict[str, str] = {d: ("m" if d in TRANSLATIONAL_DOFS else "rad") for d in DOF_NAMES}
+#: Unit of a generalised force in each DOF.
+DOF_FORCE_UNITS: dict[str, str] = {d: ("N" if d in TRANSLATIONAL_DOFS else "N m") for d in DOF_NAMES}
+
+#: Standard gravity (m/s^2). Used only where a user or a file names no other value explicitly.
+STANDARD_GRAVITY = 9.80665
+
+
+def dof_label(body: str, dof: str) -> str:
+    """Return the DOF label ``"<body>.<dof>"``."""
+    return f"{body}.{dof}"
+
+
+def split_dof_label(label: str) -> tuple[str, str]:
+    """Split ``"<body>.<dof>"`` into (body, dof); the body name may itself contain dots."""
+    body, _, dof = label.rpartition(".")
+    return body, dof
+
+
+def dof_labels(bodies: list[str] | tuple[str, ...]) -> list[str]:
+    """All 6N DOF labels for the bodies, in global order."""
+    return [dof_label(b, d) for b in bodies for d in DOF_NAMES]
+
+
+def dof_kind(dof: str) -> str:
+    """``"translation"`` or ``"rotation"`` for a DOF name."""
+    if dof in TRANSLATIONAL_DOFS:
+        return "translation"
+    if dof in ROTATIONAL_DOFS:
+        return "rotation"
+    raise ValueError(f"unknown DOF name {dof!r}; expected one of {', '.join(DOF_NAMES)}")

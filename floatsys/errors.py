@@ -1,0 +1,107 @@
+"""Exceptions raised by floatsys.
+
+Every error a user can cause is a :class:`FloatsysError` that also subclasses the builtin
+exception a Python user would expect (``ValueError`` for bad values, ``FileNotFoundError`` for a
+missing file, ``RuntimeError`` for a solver failure), so ``except ValueError`` keeps working.
+Messages name the place of the problem: ``file:line: field: what is wrong``, or the body and the
+field for model errors.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+
+
+class FloatsysError(Exception):
+    """Base class of every error floatsys raises on purpose."""
+
+
+def _where(file: str | PathLike[str] | None, line: int | None, field: str | None) -> str:
+    parts = []
+    if file is not None:
+        parts.append(str(file) + (f":{line}" if line is not None else ""))
+    elif line is not None:
+        parts.append(f"line {line}")
+    if field:
+        parts.append(field)
+    return ": ".join(parts)
+
+
+class HydroFileError(FloatsysError, ValueError):
+    """A hydrodynamic data file cannot be read: unknown format, truncated, unparsable column.
+
+    Parameters
+    ----------
+    message
+        What is wrong, in words a user understands.
+    file, line, field
+        Where: the file path, the 1-based line number, and the field (column or quantity).
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | PathLike[str] | None = None,
+        line: int | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.file = None if file is None else str(file)
+        self.line = line
+        self.field = field
+        self.reason = message
+        where = _where(file, line, field)
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+class MissingHydroFileError(HydroFileError, FileNotFoundError):
+    """A hydro file, or a companion file of a WAMIT numeric set, does not exist."""
+
+
+class MissingDensityError(HydroFileError):
+    """The file does not state the water density and the caller gave none."""
+
+
+class HydroDataError(FloatsysError, ValueError):
+    """Hydrodynamic data that were read but are inconsistent (asymmetry, NaN, bad ordering)."""
+
+
+class FitError(FloatsysError, ValueError):
+    """A radiation state-space fit cannot meet what was asked (tolerance, passivity)."""
+
+
+class ModelError(FloatsysError, ValueError):
+    """A body, wave, force or connection was given a bad value.
+
+    Parameters
+    ----------
+    message
+        What is wrong.
+    owner
+        The body, tether, wave or other component the value belongs to.
+    field
+        The name of the offending field.
+    """
+
+    def __init__(self, message: str, *, owner: str | None = None, field: str | None = None) -> None:
+        self.owner = owner
+        self.field = field
+        self.reason = message
+        where = ".".join(p for p in (owner, field) if p)
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+class SimulationError(FloatsysError, RuntimeError):
+    """The integrator failed (step size underflow, non-finite state, ...)."""
+
+
+class FMUError(FloatsysError, RuntimeError):
+    """Building, validating or running an FMU failed."""
+
+
+class OCPError(FloatsysError, ValueError):
+    """An optimal-control problem is ill-posed or its solver failed."""
+
+
+class SweepError(FloatsysError, RuntimeError):
+    """A parameter sweep cannot be set up or resumed."""

@@ -1,0 +1,1 @@
+"""Frequency-domain hydrodynamic data, radiation impulse responses and state-space fits."""

@@ -1,0 +1,324 @@
+"""HydroData: the one in-memory form of frequency-domain hydrodynamics, an ``xarray.Dataset``.
+
+Every reader builds its result with :func:`make_hydro`, which applies the names, units and
+checks in one place. Schema (SI units, time convention exp(+i w t)):
+
+dims
+    ``omega`` (rad/s, finite, > 0, ascending), ``wave_direction`` (rad), ``influenced_dof``,
+    ``radiating_dof`` (labels ``"<body>.<dof>"``), ``body``, ``axis`` (x, y, z).
+variables
+    ``added_mass`` (omega, influenced_dof, radiating_dof), ``radiation_damping`` (same),
+    ``added_mass_inf`` (influenced_dof, radiating_dof), optional ``added_mass_zero``,
+    ``excitation_force`` (omega, wave_direction, influenced_dof; complex, per metre of wave
+    amplitude), optional ``froude_krylov_force`` and ``diffraction_force`` (same),
+    ``hydrostatic_stiffness`` (influenced_dof, radiating_dof), ``body_origin`` (body, axis, m),
+    optional ``displaced_volume`` (body, m^3), ``center_of_buoyancy`` and ``center_of_gravity``
+    (body, axis, m); optional precomputed impulse responses ``radiation_irf``
+    (irf_time, influenced_dof, radiating_dof) and ``excitation_irf``
+    (excitation_irf_time, wave_direction, influenced_dof).
+attrs
+    ``rho`` (kg/m^3), ``g`` (m/s^2), ``water_depth`` (m, ``inf`` for deep water), ``source``
+    (file path and format), ``hydrostatics_include_gravity`` (bool or "unknown").
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, dof_labels, split_dof_label
+from floatsys.errors import HydroDataError
+
+AXES = ("x", "y", "z")
+
+#: Relative asymmetry of A and B above which a file is rejected (BEM solvers give ~1e-3).
+SYMMETRY_REJECT = 0.05
+#: Relative asymmetry that is reported as a warning.
+SYMMETRY_WARN = 1e-2
+
+
+class HydroDataWarning(UserWarning):
+    """Something in the hydro data is suspicious but usable (reported, never silently fixed)."""
+
+
+def _unit_pair(i_dof: str, j_dof: str, base: str) -> str:
+    """Unit of a radiation coefficient between two DOFs (kg, kg m, kg m^2 for added mass)."""
+    rot = sum(d not in ("surge", "sway", "heave") for d in (i_dof, j_dof))
+    length = {0: "", 1: " m", 2: " m^2"}[rot]
+    return base + length
+
+
+def make_hydro(
+    *,
+    body_names: Sequence[str],
+    omega: np.ndarray,
+    added_mass: np.ndarray,
+    radiation_damping: np.ndarray,
+    added_mass_inf: np.ndarray,
+    excitation_force: np.ndarray,
+    wave_direction: np.ndarray,
+    hydrostatic_stiffness: np.ndarray,
+    rho: float,
+    g: float,
+    water_depth: float,
+    source: str,
+    body_origin: np.ndarray | None = None,
+    added_mass_zero: np.ndarray | None = None,
+    froude_krylov_force: np.ndarray | None = None,
+    diffraction_force: np.ndarray | None = None,
+    displaced_volume: np.ndarray | None = None,
+    center_of_buoyancy: np.ndarray | None = None,
+    center_of_gravity: np.ndarray | None = None,
+    radiation_irf: tuple[np.ndarray, np.ndarray] | None = None,
+    excitation_irf: tuple[np.ndarray, np.ndarray] | None = None,
+    hydrostatics_include_gravity: bool | str = "unknown",
+    extra_attrs: Mapping[str, Any] | None = None,
+    validate: bool = True,
+) -> xr.Dataset:
+    """Assemble and validate a HydroData dataset from arrays already in SI units.
+
+    Parameters
+    ----------
+    body_names
+        One name per body; DOF labels are ``"<body>.<dof>"``.
+    omega
+        Wave frequencies (rad/s), finite and positive; sorted here if needed.
+    added_mass, radiation_damping
+        Shape (n_omega, 6N, 6N): kg, kg m, kg m^2 and N s/m, N s, N m s.
+    added_mass_inf
+        Shape (6N, 6N), infinite-frequency added mass.
+    excitation_force
+        Complex, shape (n_omega, n_direction, 6N), N (or N m) per metre of wave amplitude.
+    wave_direction
+        Wave headings (rad), 0 = travelling towards +x.
+    hydrostatic_stiffness
+        Shape (6N, 6N), N/m, N, N m.
+    rho, g, water_depth
+        Density (kg/m^3), gravity (m/s^2), depth (m, ``np.inf`` for deep water).
+    source
+        Where the data came from, kept in ``attrs["source"]`` and used in error messages.
+    validate
+        Run :func:`validate_hydro` (default True).
+
+    Returns
+    -------
+    xarray.Dataset
+        The HydroData dataset.
+    """
+    body_names = [str(b) for b in body_names]
+    if len(set(body_names)) != len(body_names):
+        raise HydroDataError(f"{source}: body names are not unique: {body_names}")
+    labels = dof_labels(body_names)
+    n = len(labels)
+    omega = np.asarray(omega, dtype=float)
+    order = np.argsort(omega, kind="stable")
+    wave_direction = np.atleast_1d(np.asarray(wave_direction, dtype=float))
+
+    def rad(a: np.ndarray, name: str) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        if a.shape != (omega.size, n, n):
+            raise HydroDataError(f"{source}: {name} has shape {a.shape}, expected {(omega.size, n, n)}")
+        return a[order]
+
+    def mat(a: np.ndarray, name: str) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        if a.shape != (n, n):
+            raise HydroDataError(f"{source}: {name} has shape {a.shape}, expected {(n, n)}")
+        return a
+
+    def exc(a: np.ndarray, name: str) -> np.ndarray:
+        a = np.asarray(a, dtype=complex)
+        if a.shape != (omega.size, wave_direction.size, n):
+            raise HydroDataError(
+                f"{source}: {name} has shape {a.shape}, "
+                f"expected {(omega.size, wave_direction.size, n)}"
+            )
+        return a[order]
+
+    rr = ("omega", "influenced_dof", "radiating_dof")
+    pair = ("influenced_dof", "radiating_dof")
+    ex = ("omega", "wave_direction", "influenced_dof")
+    data_vars: dict[str, Any] = {
+        "added_mass": (rr, rad(added_mass, "added_mass"), {"long_name": "added mass"}),
+        "radiation_damping": (
+            rr,
+            rad(radiation_damping, "radiation_damping"),
+            {"long_name": "radiation damping"},
+        ),
+        "added_mass_inf": (pair, mat(added_mass_inf, "added_mass_inf"),
+                           {"long_name": "infinite-frequency added mass"}),
+        "excitation_force": (ex, exc(excitation_force, "excitation_force"),
+                             {"long_name": "wave excitation force per metre of wave amplitude"}),
+        "hydrostatic_stiffness": (pair, mat(hydrostatic_stiffness, "hydrostatic_stiffness"),
+                                  {"long_name": "hydrostatic restoring stiffness"}),
+    }
+    if added_mass_zero is not None:
+        data_vars["added_mass_zero"] = (pair, mat(added_mass_zero, "added_mass_zero"),
+                                        {"long_name": "zero-frequency added mass"})
+    for name, arr in (("froude_krylov_force", froude_krylov_force),
+                      ("diffraction_force", diffraction_force)):
+        if arr is not None:
+            data_vars[name] = (ex, exc(arr, name), {"long_name": name.replace("_", " ")})
+    nb = len(body_names)
+    origin = np.zeros((nb, 3)) if body_origin is None else np.asarray(body_origin, float)
+    data_vars["body_origin"] = (("body", "axis"), origin.reshape(nb, 3),
+                                {"units": "m", "long_name": "body reference point (global)"})
+    if displaced_volume is not None:
+        data_vars["displaced_volume"] = ("body", np.asarray(displaced_volume, float).reshape(nb),
+                                         {"units": "m^3"})
+    for name, arr in (("center_of_buoyancy", center_of_buoyancy),
+                      ("center_of_gravity", center_of_gravity)):
+        if arr is not None:
+            data_vars[name] = (("body", "axis"), np.asarray(arr, float).reshape(nb, 3),
+                               {"units": "m", "long_name": name.replace("_", " ") + " (body frame)"})
+    coords: dict[str, Any] = {
+        "omega": ("omega", omega[order], {"units": "rad/s"}),
+        "wave_direction": ("wave_direction", wave_direction, {"units": "rad"}),
+        "influenced_dof": ("influenced_dof", labels),
+        "radiating_dof": ("radiating_dof", labels),
+        "body": ("body", body_names),
+        "axis": ("axis", list(AXES)),
+    }
+    if radiation_irf is not None:
+        t_irf, k_irf = radiation_irf
+        coords["irf_time"] = ("irf_time", np.asarray(t_irf, float), {"units": "s"})
+        data_vars["radiation_irf"] = (("irf_time", *pair), np.asarray(k_irf, float),
+                                      {"long_name": "radiation impulse response K(t) (from file)"})
+    if excitation_irf is not None:
+        t_e, k_e = excitation_irf
+        coords["excitation_irf_time"] = ("excitation_irf_time", np.asarray(t_e, float),
+                                         {"units": "s"})
+        data_vars["excitation_irf"] = (
+            ("excitation_irf_time", "wave_direction", "influenced_dof"),
+            np.asarray(k_e, float),
+            {"long_name": "excitation impulse response (from file)"},
+        )
+    attrs: dict[str, Any] = {
+        "rho": float(rho),
+        "g": float(g),
+        "water_depth": float(water_depth),
+        "source": str(source),
+        "hydrostatics_include_gravity": (hydrostatics_include_gravity
+                                         if isinstance(hydrostatics_include_gravity, str)
+                                         else int(bool(hydrostatics_include_gravity))),
+        "time_convention": "exp(+i omega t)",
+    }
+    if extra_attrs:
+        attrs.update(extra_attrs)
+    ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
+    _apply_units(ds)
+    if validate:
+        validate_hydro(ds)
+    return ds
+
+
+def _apply_units(ds: xr.Dataset) -> None:
+    """Attach a ``units`` attribute per DOF pair (kept as a coordinate-wise string table)."""
+    dofs = [split_dof_label(str(v))[1] for v in ds["influenced_dof"].values]
+    ds["added_mass"].attrs["units"] = "kg | kg m | kg m^2 (by DOF pair)"
+    ds["added_mass_inf"].attrs["units"] = ds["added_mass"].attrs["units"]
+    ds["radiation_damping"].attrs["units"] = "N s/m | N s | N m s (by DOF pair)"
+    ds["hydrostatic_stiffness"].attrs["units"] = "N/m | N | N m (by DOF pair)"
+    ds["excitation_force"].attrs["units"] = "N/m | N m/m (by DOF)"
+    ds.coords["force_unit"] = ("influenced_dof", [DOF_FORCE_UNITS[d] for d in dofs])
+
+
+def validate_hydro(ds: xr.Dataset) -> list[str]:
+    """Check a HydroData dataset; raise on errors, warn (and return the warnings) otherwise.
+
+    Errors: NaN or infinite values, frequencies not strictly ascending or not positive,
+    A or B asymmetric by more than 5 %, negative rho or g. Warnings: asymmetry above 1 %,
+    negative diagonal damping (says where and how much; the data are not changed).
+
+    Returns
+    -------
+    list of str
+        The warning messages that were issued.
+    """
+    src = ds.attrs.get("source", "<hydro data>")
+    notes: list[str] = []
+    for key in ("rho", "g"):
+        v = ds.attrs.get(key)
+        if v is None or not np.isfinite(v) or v <= 0:
+            raise HydroDataError(f"{src}: {key} = {v!r} must be a positive number")
+    depth = ds.attrs.get("water_depth")
+    if depth is None or np.isnan(depth) or depth <= 0:
+        raise HydroDataError(f"{src}: water_depth = {depth!r} must be positive (inf for deep water)")
+    w = ds["omega"].values
+    if w.size == 0:
+        raise HydroDataError(f"{src}: no frequencies")
+    if not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise HydroDataError(f"{src}: omega must be finite and positive")
+    if np.any(np.diff(w) <= 0):
+        i = int(np.argmax(np.diff(w) <= 0))
+        raise HydroDataError(f"{src}: omega is not strictly ascending (repeated {w[i + 1]:g} rad/s)")
+    for name in ds.data_vars:
+        vals = ds[name].values
+        if np.issubdtype(vals.dtype, np.number) and not np.all(np.isfinite(vals)):
+            bad = np.argwhere(~np.isfinite(vals))[0]
+            where = ", ".join(f"{d}={ds[name][d].values[i]}" for d, i in zip(ds[name].dims, bad))
+            raise HydroDataError(f"{src}: {name} has a non-finite value at {where}")
+    for name in ("added_mass", "radiation_damping", "added_mass_inf"):
+        a = ds[name].values
+        asym = np.abs(a - np.swapaxes(a, -1, -2))
+        scale = np.sqrt(np.abs(np.einsum("...ii->...i", a))[..., :, None]
+                        * np.abs(np.einsum("...ii->...i", a))[..., None, :])
+        scale = np.maximum(scale, 1e-9 * max(np.abs(a).max(), 1e-300))
+        rel = asym / scale
+        # ignore pairs whose magnitude is negligible relative to the diagonal
+        rel = np.where(asym > 1e-6 * np.abs(a).max(), rel, 0.0)
+        worst = float(rel.max()) if rel.size else 0.0
+        if worst > SYMMETRY_REJECT:
+            idx = np.unravel_index(int(np.argmax(rel)), rel.shape)
+            i, j = idx[-2], idx[-1]
+            raise HydroDataError(
+                f"{src}: {name} is not symmetric: ({ds['influenced_dof'].values[i]}, "
+                f"{ds['radiating_dof'].values[j]}) differs from its transpose by "
+                f"{100 * worst:.1f} % of the diagonal scale"
+            )
+        if worst > SYMMETRY_WARN:
+            notes.append(f"{name} asymmetric by up to {100 * worst:.2f} % of the diagonal scale")
+    b = ds["radiation_damping"].values
+    diag = np.einsum("kii->ki", b)
+    neg = diag < 0
+    if np.any(neg):
+        for i in np.flatnonzero(neg.any(axis=0)):
+            k = np.flatnonzero(neg[:, i])
+            peak = np.abs(diag[:, i]).max()
+            worst = diag[k, i].min()
+            notes.append(
+                f"radiation_damping[{ds['influenced_dof'].values[i]}] is negative at {k.size} "
+                f"frequencies ({w[k[0]]:.3g}..{w[k[-1]]:.3g} rad/s), worst {worst:.3g} "
+                f"({100 * abs(worst) / peak if peak else 0:.2g} % of its peak); data kept as read"
+            )
+    for note in notes:
+        warnings.warn(f"{src}: {note}", HydroDataWarning, stacklevel=2)
+    return notes
+
+
+def body_names(hydro: xr.Dataset) -> list[str]:
+    """The body names of a HydroData dataset, in DOF order."""
+    return [str(b) for b in hydro["body"].values]
+
+
+def rename_bodies(hydro: xr.Dataset, mapping: Mapping[str, str]) -> xr.Dataset:
+    """Return a copy with bodies renamed (``{"body1": "float"}``); DOF labels follow."""
+    unknown = set(mapping) - set(body_names(hydro))
+    if unknown:
+        raise HydroDataError(f"rename_bodies: unknown bodies {sorted(unknown)}; "
+                             f"the data have {body_names(hydro)}")
+    new_bodies = [mapping.get(b, b) for b in body_names(hydro)]
+    labels = dof_labels(new_bodies)
+    return hydro.assign_coords(body=new_bodies, influenced_dof=labels, radiating_dof=labels)
+
+
+def body_block(hydro: xr.Dataset, body: str) -> xr.Dataset:
+    """The 6-DOF self-block of one body (coupling to other bodies dropped)."""
+    if body not in body_names(hydro):
+        raise HydroDataError(f"unknown body {body!r}; the data have {body_names(hydro)}")
+    labels = [f"{body}.{d}" for d in DOF_NAMES]
+    return hydro.sel(influenced_dof=labels, radiating_dof=labels, body=[body])

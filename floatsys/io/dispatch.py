@@ -1,0 +1,76 @@
+"""``read_hydro``: pick the reader from the file's name and contents."""
+
+from __future__ import annotations
+
+from os import PathLike
+from pathlib import Path
+
+import xarray as xr
+
+from floatsys.errors import HydroFileError, MissingHydroFileError
+
+#: Endings of the files of a WAMIT numeric set.
+WAMIT_NUMERIC_SUFFIXES = (".1", ".3", ".3fk", ".3sc", ".hst")
+
+
+def read_hydro(
+    path: str | PathLike[str], *, rho: float | None = None, g: float | None = None
+) -> xr.Dataset:
+    """Read frequency-domain hydrodynamic data into a HydroData dataset (SI units).
+
+    Parameters
+    ----------
+    path
+        A WAMIT ``.out`` (also ``.out.wamit``), any file of a WAMIT numeric set (``.1``, ``.3``,
+        ``.hst``, ...) or its stem, a Capytaine NetCDF (``.nc``), or a BEMIO HDF5 (``.h5``).
+    rho
+        Water density (kg/m^3). Overrides the file's value. Required when the file states none.
+    g
+        Gravity (m/s^2). Overrides the file's value.
+
+    Returns
+    -------
+    xarray.Dataset
+        HydroData, see :mod:`floatsys.hydro.data`.
+
+    Raises
+    ------
+    MissingHydroFileError
+        The file (or the numeric set's ``.1``) does not exist.
+    MissingDensityError
+        Neither the file nor the caller gives rho.
+    HydroFileError
+        Unknown format, truncated or corrupted file; the message names file, line and field.
+    """
+    p = Path(path)
+    name = p.name.lower()
+    if name.endswith(".out") or name.endswith(".out.wamit"):
+        from floatsys.io.wamit import read_wamit_out
+
+        _require(p)
+        return read_wamit_out(p, rho=rho, g=g)
+    if p.suffix.lower() in WAMIT_NUMERIC_SUFFIXES or (not p.suffix and not p.is_dir()):
+        from floatsys.io.wamit import read_wamit_numeric
+
+        return read_wamit_numeric(p, rho=rho, g=g)
+    if name.endswith(".nc"):
+        from floatsys.io.capytaine import read_capytaine_nc
+
+        _require(p)
+        return read_capytaine_nc(p, rho=rho, g=g)
+    if name.endswith(".h5") or name.endswith(".hdf5"):
+        from floatsys.io.bemio import read_bemio_h5
+
+        _require(p)
+        return read_bemio_h5(p, rho=rho, g=g)
+    _require(p)
+    raise HydroFileError(
+        "unknown hydrodynamic data format; expected a WAMIT .out, a WAMIT numeric file "
+        "(.1 .3 .3fk .3sc .hst or their stem), a Capytaine .nc or a BEMIO .h5",
+        file=p,
+    )
+
+
+def _require(p: Path) -> None:
+    if not p.is_file():
+        raise MissingHydroFileError("no such file", file=p)
