@@ -1,0 +1,21 @@
+"""Optimal control of tether and PTO damping on the system's ONE ODE (CasADi Opti + IPOPT).
+
+The problem statement (:mod:`floatsys.ocp.problem`) is kept apart from its transcription
+(:mod:`floatsys.ocp.transcription`: Legendre collocation or multiple shooting) and from the
+solve step (:mod:`floatsys.ocp.solve`), which returns a results Dataset in the schema of
+``floatsys.simulate``.
+
+Example
+-------
+>>> from floatsys.ocp import OptimalDamping, solve
+>>> res = solve(OptimalDamping(system, damper="pto", window=(0.0, 40.0)))  # doctest: +SKIP
+>>> res.attrs["optimal_damping"], float(res["objective"])                  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from floatsys.errors import OCPError
+from floatsys.ocp.problem import OptimalDamping, ReactiveControl, state_problem
+from floatsys.ocp.solve import solve
+
+__all__ = ["OCPError", "OptimalDamping", "ReactiveControl", "solve", "state_problem"]
