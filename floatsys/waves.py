@@ -70,8 +70,8 @@ OWNER = "wave"
 #: Gravity used when none is given: the reference ``IncWave`` default (m/s^2).
 DEFAULT_G = 9.81
 #: Newton iterations for the finite-depth dispersion relation. From Guo's initial guess (relative
-#: error < 0.75 %) quadratic convergence reaches machine precision in 4; 6 is a margin.
-NEWTON_ITERATIONS = 6
+#: error < 0.8 %) the errors are 2e-5, 2e-10, 4e-16 after 1, 2, 3 steps; 5 is a margin.
+NEWTON_ITERATIONS = 5
 #: Default ramp length in wave periods (peak periods for irregular seas).
 DEFAULT_RAMP_PERIODS = 3.0
 #: Default irregular band as multiples of the peak frequency w_p = 2 pi / Tp: S_PM(0.4 w_p) is
@@ -158,7 +158,7 @@ def _wavenumber(ops: SimpleNamespace, omega: Any, water_depth: float, g: float) 
         return omega * omega / g
     h = water_depth
     x2 = omega * omega * h / g  # deep-water k h
-    # Guo (2002) explicit approximation, relative error < 0.75 % for all depths.
+    # Guo (2002) explicit approximation, relative error < 0.8 % for all depths.
     y = x2 / (-ops.expm1(-(x2**1.25))) ** 0.4
     for _ in range(NEWTON_ITERATIONS):
         th = ops.tanh(y)
