@@ -369,10 +369,10 @@ def test_no_wave():
 # ------------------------------------------------------------------ symbolic == numeric
 
 
-def _symbolic_functions(wave, params=None):
-    t, x, y, z = (ca.SX.sym(n) for n in "txyz")
+def _symbolic_functions(wave, params=None, sym=ca.SX):
+    t, x, y, z = (sym.sym(n) for n in "txyz")
     names = sorted((params or {}).keys())
-    psyms = {n: ca.SX.sym(n) for n in names}
+    psyms = {n: sym.sym(n) for n in names}
     s = wave.symbolic(psyms)
     out = ca.vertcat(s.elevation(t, x, y), s.elevation_rate(t, x, y), s.velocity(t, x, y, z),
                      s.acceleration(t, x, y, z), s.ramp(t))
@@ -415,22 +415,23 @@ def test_symbolic_equals_numeric_at_defaults(wave):
                                    getattr(c, name), rtol=1e-14, atol=1e-300)
 
 
-@pytest.mark.parametrize("depth", [math.inf, 15.0])
-def test_symbolic_regular_period_is_a_parameter(depth):
+@pytest.mark.parametrize(("depth", "sym"), [(math.inf, ca.SX), (15.0, ca.SX), (15.0, ca.MX)])
+def test_symbolic_regular_period_is_a_parameter(depth, sym):
     base = RegularWave(1.0, 8.0, water_depth=depth)
     params = {"wave.period": 11.0, "wave.amplitude": 0.6, "wave.direction": 2.0}
-    f, pv = _symbolic_functions(base, params)
+    f, pv = _symbolic_functions(base, params, sym)
     ref = RegularWave(0.6, 11.0, direction=2.0, water_depth=depth, ramp_time=base.ramp_time)
     t, x, y, z = _rng_points(10)
     sym = np.vstack([np.array(f(*p, *pv)).ravel() for p in zip(t, x, y, z, strict=True)])
     _rel_close(sym, _numeric_stack(ref, t, x, y, z))
 
 
-def test_symbolic_irregular_hs_tp_are_parameters():
+@pytest.mark.parametrize("sym", [ca.SX, ca.MX])
+def test_symbolic_irregular_hs_tp_are_parameters(sym):
     base = IrregularWave(2.0, 8.0, n_components=80, water_depth=40.0)
     p = {p.name: p for p in base.parameters()}
     assert p["wave.Tp"].lower <= 9.5 <= p["wave.Tp"].upper
-    f, pv = _symbolic_functions(base, {"wave.Hs": 3.0, "wave.Tp": 9.5})
+    f, pv = _symbolic_functions(base, {"wave.Hs": 3.0, "wave.Tp": 9.5}, sym)
     ref = IrregularWave(3.0, 9.5, n_components=80, water_depth=40.0, omega_min=base.omega_min,
                         omega_max=base.omega_max, ramp_time=base.ramp_time)
     t, x, y, z = _rng_points(10)
@@ -514,3 +515,15 @@ def test_bad_values_raise_model_error(make, field):
     assert err.value.owner == "wave"
     assert err.value.field == field
     assert isinstance(err.value, ValueError)
+
+
+def test_waves_pickle_for_parallel_sweeps():
+    import pickle
+
+    for wave in (RegularWave(1.0, 8.0), IrregularWave(2.0, 8.0, n_components=30),
+                 IrregularWave.from_spectrum([0.3, 1.0, 2.0], [0.0, 1.0, 0.0], n_components=10),
+                 ElevationSeries([0.0, 0.5, 1.0, 1.5], [0.0, 1.0, 0.5, -0.2]), NoWave()):
+        wave.components()  # fill the caches first: they must travel too
+        copy = pickle.loads(pickle.dumps(wave))
+        t = [3.0, 40.0]
+        np.testing.assert_array_equal(copy.elevation(t, 2.0), wave.elevation(t, 2.0))
