@@ -34,6 +34,7 @@ Conventions of this module (documented choices):
 
 from __future__ import annotations
 
+import abc
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
@@ -237,6 +238,8 @@ def _spectrum(omega: Any, hs: Any, tp: Any, gamma: float) -> Any:
     w = np.asarray(omega, dtype=float)
     if np.any(w < 0) or not np.all(np.isfinite(w)):
         raise ModelError("frequencies must be finite and >= 0", owner=OWNER, field="omega")
+    hs = _real(hs, "Hs", nonnegative=True)
+    tp = _real(tp, "Tp", positive=True)
     safe = np.where(w > 0, w, 1.0)
     root = _sqrt_spectrum(_NP, safe, hs, tp, gamma)
     return np.where(w > 0, root * root, 0.0)
@@ -251,11 +254,11 @@ def pierson_moskowitz(omega: Any, Hs: Any, Tp: Any) -> Any:
     Parameters
     ----------
     omega
-        Angular frequency (rad/s), >= 0 (S(0) = 0); numpy array or CasADi expression.
+        Angular frequency (rad/s), >= 0 (S(0) = 0); numpy array or CasADi expression (> 0).
     Hs
-        Significant wave height (m).
+        Significant wave height (m), >= 0; a number or a CasADi expression.
     Tp
-        Peak period (s).
+        Peak period (s), > 0; a number or a CasADi expression.
 
     Returns
     -------
@@ -274,7 +277,7 @@ def jonswap(omega: Any, Hs: Any, Tp: Any, gamma: float = 3.3) -> Any:
     Parameters
     ----------
     omega
-        Angular frequency (rad/s), >= 0; numpy array or CasADi expression.
+        Angular frequency (rad/s), >= 0; numpy array or CasADi expression (> 0).
     Hs, Tp
         Significant wave height (m) and peak period (s); numbers or CasADi expressions.
     gamma
@@ -419,7 +422,8 @@ class WaveParameter:
     """A tunable wave parameter, exposed as an ODE/FMU parameter.
 
     Attributes: ``name`` (e.g. ``"wave.period"``), ``value`` (default), ``unit``,
-    ``description``, ``lower`` and ``upper`` (bounds of the values the wave model is valid for).
+    ``description``, ``lower`` and ``upper`` (range the wave model is valid for; a bound of 0 on a
+    quantity that must be positive is exclusive).
     """
 
     name: str
@@ -496,21 +500,28 @@ def _resolve(params: Mapping[str, Any] | None, defaults: list[WaveParameter]) ->
     return known
 
 
-class Wave:
+class Wave(abc.ABC):
     """Numpy kinematics shared by every wave type, computed from ``components()``.
 
     Arguments broadcast against each other (numpy rules); ``velocity`` and ``acceleration``
-    append an axis of length 3 (x, y, z components).
+    append an axis of length 3 (x, y, z components). A new wave type implements
+    ``components``, ``parameters`` and ``symbolic`` and has ``ramp_time`` and ``water_depth``.
     """
 
     ramp_time: float
     water_depth: float
 
-    def components(self) -> WaveComponents:  # pragma: no cover - overridden
-        raise NotImplementedError
+    @abc.abstractmethod
+    def components(self) -> WaveComponents:
+        """The linear components (numpy arrays)."""
 
-    def parameters(self) -> list[WaveParameter]:  # pragma: no cover - overridden
-        raise NotImplementedError
+    @abc.abstractmethod
+    def parameters(self) -> list[WaveParameter]:
+        """The tunable parameters, with their default values."""
+
+    @abc.abstractmethod
+    def symbolic(self, params: Mapping[str, Any] | None = None) -> SymbolicWave:
+        """The kinematics as CasADi expressions; parameters not in ``params`` keep their value."""
 
     def ramp(self, t: Any) -> np.ndarray:
         """Ramp factor (-) at times ``t`` (s)."""
@@ -690,6 +701,8 @@ class IrregularWave(Wave):
         Seed of ``numpy.random.default_rng`` (frequency offsets, phases, directions).
     omega_min, omega_max
         Band (rad/s). Defaults 0.4 and 5 times 2 pi / Tp; required with a callable spectrum.
+        Resolved at construction, like ``ramp_time``: ``dataclasses.replace(wave, Hs=...)``
+        keeps the component frequencies and phases.
     direction
         Mean direction of travel (rad).
     ramp_time
@@ -790,8 +803,8 @@ class IrregularWave(Wave):
                              field="spectrum")
         kwargs.setdefault("omega_min", float(w[0]))
         kwargs.setdefault("omega_max", float(w[-1]))
+        w, s = w.copy(), s.copy()
         w.setflags(write=False)
-        s = s.copy()
         s.setflags(write=False)
         return cls(spectrum=_TabulatedSpectrum(w, s), **kwargs)
 

@@ -527,3 +527,12 @@ def test_waves_pickle_for_parallel_sweeps():
         copy = pickle.loads(pickle.dumps(wave))
         t = [3.0, 40.0]
         np.testing.assert_array_equal(copy.elevation(t, 2.0), wave.elevation(t, 2.0))
+
+
+def test_from_spectrum_leaves_the_callers_arrays_writable():
+    w, s = np.linspace(0.3, 2.0, 20), np.ones(20)
+    IrregularWave.from_spectrum(w, s)
+    w[0], s[0] = 0.2, 2.0  # would raise if the wave had frozen the caller's arrays
+    with pytest.raises(ModelError) as err:
+        pierson_moskowitz(w, 2.0, -1.0)
+    assert err.value.field == "Tp"
