@@ -536,3 +536,15 @@ def test_from_spectrum_leaves_the_callers_arrays_writable():
     with pytest.raises(ModelError) as err:
         pierson_moskowitz(w, 2.0, -1.0)
     assert err.value.field == "Tp"
+
+
+def test_regular_wave_matches_wec_sim_rm3_elevation():
+    """WEC-Sim's RM3 run (H = 2.5 m, T = 8 s, 100 s cosine ramp) printed its wave elevation."""
+    from scipy.io import loadmat
+
+    path = shared_file("MHKiT-Python/examples/data/wave/RM3_matlabWorkspace_structure.mat")
+    out = loadmat(path, squeeze_me=True, struct_as_record=False)["output"]
+    t, eta = np.asarray(out.wave.time, dtype=float), np.asarray(out.wave.elevation, dtype=float)
+    wave = RegularWave(1.25, 8.0, ramp_time=100.0)
+    # both are double-precision evaluations of the same closed form: rounding only
+    np.testing.assert_allclose(wave.elevation(t), eta, rtol=0, atol=1e-12)
