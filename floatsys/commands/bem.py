@@ -1,0 +1,86 @@
+"""``floatsys bem``: regenerate ``wamit_results/buoy`` with Capytaine (the example buoy)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import sys
+from pathlib import Path
+
+#: Output of ``floatsys bem`` without ``--out``.
+DEFAULT_OUT = Path("wamit_results") / "buoy"
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register ``floatsys bem``."""
+    p = subparsers.add_parser(
+        "bem",
+        help="compute the example buoy's hydrodynamics with Capytaine",
+        description="Run Capytaine for the reference example buoy (2.5 m cylinder, "
+                    "displacement 2.0 m^3, draft 0.4074 m, deep water) and write buoy.nc "
+                    "(Capytaine's dataset), buoy.1 .3 .3fk .3sc .hst (WAMIT numeric) and "
+                    "buoy.provenance.json.",
+    )
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                   help=f"output directory (default {DEFAULT_OUT})")
+    p.add_argument("--resolution", type=int, default=96,
+                   help="hull panels around the circumference (default 96)")
+    p.add_argument("--omega-min", type=float, default=0.02, help="lowest frequency, rad/s")
+    p.add_argument("--omega-max", type=float, default=12.0, help="highest frequency, rad/s")
+    p.add_argument("--n-omega", type=int, default=160,
+                   help="number of finite frequencies (2/3 of them below 6 rad/s)")
+    p.add_argument("--rho", type=float, default=1025.0, help="water density, kg/m^3")
+    p.add_argument("--g", type=float, default=9.81, help="gravity, m/s^2")
+    p.add_argument("--n-jobs", type=int, default=1, help="Capytaine worker processes")
+    p.add_argument("--coarse", action="store_true",
+                   help="smoke run: 32 panels around, 4 frequencies 0.5..3.5 rad/s")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the BEM, write the files, print what was written."""
+    import capytaine
+
+    from floatsys.bem import omega_grid, run_buoy_bem, write_buoy_results
+
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if args.coarse:
+        resolution, omegas = 32, omega_grid(0.5, 3.5, 4)
+    else:
+        resolution = args.resolution
+        omegas = omega_grid(args.omega_min, args.omega_max, args.n_omega)
+    ds = run_buoy_bem(omegas, resolution=resolution, rho=args.rho, g=args.g, n_jobs=args.n_jobs)
+    files = write_buoy_results(ds, args.out)
+    provenance = {
+        "command": "floatsys bem " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+        if len(sys.argv) > 1 and sys.argv[1] == "bem" else "floatsys bem (called from Python)",
+        "capytaine_version": capytaine.__version__,
+        "python": platform.python_version(),
+        "resolution_around": resolution,
+        "mesh": ds.attrs["mesh_resolution"],
+        "hull_panels": ds.attrs["hull_panels"],
+        "lid_panels": ds.attrs["lid_panels"],
+        "lid_z_m": ds.attrs["lid_z_m"],
+        "draft_m": ds.attrs["body_draft_m"],
+        "n_omega_finite": int(omegas.size),
+        "omega_min": float(omegas.min()),
+        "omega_max": float(omegas.max()),
+        "rho": args.rho,
+        "g": args.g,
+        "bem_runtime_s": ds.attrs["bem_runtime_s"],
+        "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
+        "files": [f.name for f in files],
+    }
+    prov = Path(args.out) / "buoy.provenance.json"
+    tmp = prov.with_name(prov.name + ".tmp")
+    tmp.write_text(json.dumps(provenance, indent=1) + "\n")
+    os.replace(tmp, prov)
+    print(f"Capytaine {capytaine.__version__}: {ds.attrs['hull_panels']} hull + "
+          f"{ds.attrs['lid_panels']} lid panels, {omegas.size} frequencies + 0 and inf, "
+          f"{ds.attrs['bem_runtime_s']:.1f} s")
+    for f in [*files, prov]:
+        print(f"wrote {f} ({f.stat().st_size / 1024:.0f} kB)")
+    return 0
