@@ -1,0 +1,396 @@
+"""Simulate a :class:`floatsys.System` in the time domain.
+
+``simulate(system, tf=, dt=, radiation=, solver=)`` checks the options, builds the inputs held
+per output step and the parameter vector, runs one integrator from :mod:`floatsys.solvers` (or
+the convolution reference path, :mod:`floatsys.convolution`), evaluates the system outputs on
+the output grid and returns the results Dataset (:mod:`floatsys.results`).
+
+Solvers (all integrate the same ODE, ``system.model("state_space")``):
+
+``cvodes`` (default)
+    SUNDIALS CVODES, BDF, adaptive, exact CasADi Jacobian. Tolerances ``rtol`` and ``atol``
+    (``atol`` in units of each state's nominal value).
+``idas``
+    SUNDIALS IDAS on the same ODE (a DAE solver; a cross-check).
+``rk4``
+    Fixed-step classical RK4 at the output step ``dt`` (the reference ``Solve_RK4``), compiled
+    in chunks with ``Function.mapaccum``: the fastest path.
+
+``radiation="convolution"`` integrates ``system.model("external")`` with RK4 and the direct
+memory convolution (the reference ``Mem_Radiation``); it is the slow reference.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import xarray as xr
+
+from floatsys.errors import FloatsysError, ModelError
+from floatsys.results import build_results, classify_output
+from floatsys.solvers import Problem
+
+SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4")
+RADIATION_METHODS: tuple[str, ...] = ("state_space", "convolution")
+#: Default relative tolerance of the adaptive solvers: far below the radiation-fit error
+#: (~1e-3 relative), so the solver is never the accuracy bottleneck.
+DEFAULT_RTOL = 1e-6
+#: Default absolute tolerance, in units of each state's nominal value (1e-8 m for a
+#: displacement with nominal 1 m).
+DEFAULT_ATOL = 1e-8
+#: Output selections by keyword.
+OUTPUT_SETS = ("all", "motions")
+#: Relative slack allowed when checking that tf is a whole number of steps.
+_GRID_TOL = 1e-9
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"must be a number, got {value!r}", owner="simulate", field=name) from None
+    if not math.isfinite(v) or v <= 0:
+        raise ModelError(f"must be positive and finite, got {value!r}", owner="simulate",
+                         field=name)
+    return v
+
+
+def time_grid(tf: float, dt: float) -> np.ndarray:
+    """Uniform output grid ``0, dt, ..., tf``; ``tf`` must be a whole number of steps.
+
+    Parameters
+    ----------
+    tf
+        End time (s), > 0.
+    dt
+        Output step (s), 0 < dt <= tf.
+    """
+    tf = _positive("tf", tf)
+    dt = _positive("dt", dt)
+    if dt > tf:
+        raise ModelError(f"dt = {dt:g} s is longer than tf = {tf:g} s", owner="simulate",
+                         field="dt")
+    n = round(tf / dt)
+    if abs(n * dt - tf) > _GRID_TOL * max(tf, 1.0) + 1e-12:
+        raise ModelError(f"tf = {tf:g} s is not a whole number of steps dt = {dt:g} s "
+                         f"({tf / dt:.6g} steps)", owner="simulate", field="tf")
+    return dt * np.arange(n + 1)
+
+
+def _names(signals: Sequence[Any]) -> list[str]:
+    return [s.name for s in signals]
+
+
+def _lookup(signals: Sequence[Any], name: str, kind: str) -> int:
+    names = _names(signals)
+    if name not in names:
+        shown = ", ".join(names[:12]) + (" ..." if len(names) > 12 else "")
+        raise ModelError(f"unknown {kind} {name!r}; the system has: {shown or 'none'}",
+                         owner="simulate", field=f"{kind}s")
+    return names.index(name)
+
+
+def _input_values(name: str, value: Any, t: np.ndarray) -> np.ndarray:
+    """One input on the grid: constant, an array over the grid, or a callable of t."""
+    if callable(value):
+        try:
+            arr = np.asarray(value(t), dtype=float)
+        except Exception:  # a scalar-only callable: evaluate point by point
+            arr = None
+        if arr is None or arr.shape != t.shape:
+            try:
+                arr = np.array([float(value(float(ti))) for ti in t])
+            except Exception as exc:
+                raise ModelError(f"callable input failed at the output times: {exc}",
+                                 owner="inputs", field=name) from exc
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"expected a number, an array over the output times or a callable "
+                             f"of t, got {type(value).__name__}", owner="inputs",
+                             field=name) from None
+        if arr.ndim == 0:
+            arr = np.full(t.shape, float(arr))
+        elif arr.shape != t.shape:
+            raise ModelError(f"array input has shape {arr.shape}; expected ({t.size},), one "
+                             f"value per output time", owner="inputs", field=name)
+    if not np.all(np.isfinite(arr)):
+        raise ModelError("input has non-finite values", owner="inputs", field=name)
+    return arr
+
+
+def input_matrix(model: Any, t: np.ndarray, inputs: Mapping[str, Any] | None) -> np.ndarray:
+    """Inputs on the output grid, shape (nu, N + 1); unnamed inputs are zero.
+
+    Column k is held constant over [t_k, t_{k+1}) by every solver.
+    """
+    u = np.zeros((len(model.inputs), t.size))
+    for name, value in (inputs or {}).items():
+        u[_lookup(model.inputs, name, "input")] = _input_values(name, value, t)
+    return u
+
+
+def _parameter_vector(model: Any, parameters: Mapping[str, Any] | None) -> np.ndarray:
+    p = np.asarray(model.p0, dtype=float).copy()
+    for name, value in (parameters or {}).items():
+        i = _lookup(model.parameters, name, "parameter")
+        try:
+            p[i] = float(value)
+        except (TypeError, ValueError):
+            raise ModelError(f"must be a number, got {value!r}", owner="parameters",
+                             field=name) from None
+    return p
+
+
+def _initial_state(model: Any, x0: Any, ref: Any = None) -> np.ndarray:
+    """x0: None (model default), a mapping state name -> value, or a full state vector.
+
+    For the convolution model a full vector of the state-space model is accepted too: the
+    states are matched by name (``ref`` is the state-space model).
+    """
+    x = np.asarray(model.x0, dtype=float).copy()
+    if x0 is None:
+        return x
+    if isinstance(x0, Mapping):
+        for name, value in x0.items():
+            x[_lookup(model.states, name, "state")] = float(value)
+        return x
+    arr = np.asarray(x0, dtype=float).ravel()
+    if arr.size == x.size:
+        return arr.copy()
+    if ref is not None and arr.size == len(ref.states):
+        named = dict(zip(_names(ref.states), arr, strict=True))
+        return np.array([named.get(n, xi) for n, xi in zip(_names(model.states), x, strict=True)])
+    raise ModelError(f"has {arr.size} values, the system has {x.size} states", owner="simulate",
+                     field="x0")
+
+
+def select_outputs(model: Any, outputs: str | Iterable[str]) -> list[int]:
+    """Row indices of the requested outputs.
+
+    ``"all"``; ``"motions"`` (positions, velocities, accelerations and eta); or a list of
+    output names.
+    """
+    names = _names(model.outputs)
+    if isinstance(outputs, str):
+        if outputs == "all":
+            return list(range(len(names)))
+        if outputs == "motions":
+            return [i for i, n in enumerate(names)
+                    if (c := classify_output(n)) is not None and c[0] in ("motion", "eta")]
+        raise ModelError(f"expected 'all', 'motions' or a list of output names, got "
+                         f"{outputs!r}", owner="simulate", field="outputs")
+    return [_lookup(model.outputs, str(n), "output") for n in outputs]
+
+
+def _output_function(model: Any, rows: list[int]) -> ca.Function:
+    """The output Function restricted to ``rows`` (unused outputs are never computed)."""
+    args = [ca.SX.sym(model.output.name_in(i), model.output.sparsity_in(i))
+            for i in range(model.output.n_in())]
+    y = model.output(*args)
+    return ca.Function("outputs", args, [y[rows]])
+
+
+class _OutputEvaluator:
+    """Evaluates selected outputs over chunks of states, writing into one numpy array."""
+
+    def __init__(self, model: Any, rows: list[int], problem: Problem) -> None:
+        self.fn = _output_function(model, rows)
+        self.problem = problem
+        self.values = np.empty((len(rows), problem.t.size))
+        self._maps: dict[int, ca.Function] = {}
+
+    def _map(self, m: int) -> ca.Function:
+        if m not in self._maps:
+            self._maps[m] = self.fn.map(m)
+        return self._maps[m]
+
+    def __call__(self, k0: int, states: Any, *extra: Any) -> None:
+        """Outputs at grid points k0 .. k0 + m - 1 from states (nx, m)."""
+        m = states.shape[1]
+        pr = self.problem
+        u = pr.u[:, :1] if not pr.varying_inputs else pr.u[:, k0:k0 + m]
+        y = self._map(m)(pr.t[k0:k0 + m][None, :], states, u, pr.p, *extra)
+        self.values[:, k0:k0 + m] = np.asarray(y)
+
+
+def _check_finite(values: np.ndarray, t: np.ndarray, names: list[str], solver: str) -> None:
+    bad = ~np.isfinite(values)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        from floatsys.errors import SimulationError
+
+        raise SimulationError(f"{solver}: output {names[row]} is not finite at t = {t[col]:g} s")
+
+
+def simulate(
+    system: Any,
+    *,
+    tf: float,
+    dt: float,
+    radiation: str = "state_space",
+    solver: str | None = None,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    x0: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+    parameters: Mapping[str, float] | None = None,
+    inputs: Mapping[str, float | np.ndarray | Callable[[Any], Any]] | None = None,
+    progress: bool = False,
+    outputs: str | Iterable[str] = "all",
+    kernel_length: float | None = None,
+    solver_options: Mapping[str, Any] | None = None,
+) -> xr.Dataset:
+    """Simulate a system over ``[0, tf]`` with outputs every ``dt``.
+
+    Parameters
+    ----------
+    system
+        A :class:`floatsys.System` (anything with ``model(radiation)`` and a ``name``).
+    tf
+        End time (s); a whole number of steps ``dt``.
+    dt
+        Output step (s); also the step of the fixed-step paths (``rk4``, convolution).
+    radiation
+        ``"state_space"`` (fitted radiation states in the ODE) or ``"convolution"`` (the
+        reference direct convolution, RK4 only).
+    solver
+        ``"cvodes"`` (default for state space), ``"idas"`` or ``"rk4"`` (default and only
+        choice for the convolution path).
+    rtol, atol
+        Tolerances of the adaptive solvers (``atol`` relative to each state's nominal value).
+    x0
+        Initial state: ``None`` (the system default), a mapping ``state name -> value`` or a
+        full state vector (m, rad, m/s, rad/s; displacements from the reference position).
+    parameters
+        Parameter overrides, ``name -> value`` (e.g. ``{"tether.damping": 2e4}``).
+    inputs
+        Input values, ``name -> constant | array over the output times | callable t -> value``
+        (N, N m); each is held constant over every output step [t_k, t_{k+1}).
+    progress
+        Show a progress bar.
+    outputs
+        ``"all"``, ``"motions"`` (positions, velocities, accelerations, eta) or a list of
+        output names; fewer outputs make long runs faster.
+    kernel_length
+        Convolution path: length (s) of the radiation kernel (default 60 s).
+    solver_options
+        Extra options: CasADi integrator options for cvodes/idas (e.g.
+        ``{"linear_multistep_method": "adams"}``); ``{"substeps": n, "jit": bool}`` for rk4.
+
+    Returns
+    -------
+    xarray.Dataset
+        Results (see :mod:`floatsys.results`); attrs hold the solver, tolerances, wall time
+        (s) and solver statistics.
+
+    Raises
+    ------
+    ModelError
+        Bad option or value (names the field).
+    SimulationError
+        The integrator failed.
+    """
+    wall0 = _time.perf_counter()
+    if radiation not in RADIATION_METHODS:
+        raise ModelError(f"must be one of {', '.join(RADIATION_METHODS)}, got {radiation!r}",
+                         owner="simulate", field="radiation")
+    if solver is None:
+        solver = "rk4" if radiation == "convolution" else "cvodes"
+    if solver not in SOLVERS:
+        raise ModelError(f"must be one of {', '.join(SOLVERS)}, got {solver!r}",
+                         owner="simulate", field="solver")
+    if radiation == "convolution" and solver != "rk4":
+        raise ModelError(f"the convolution reference path integrates with fixed-step rk4, "
+                         f"not {solver!r}", owner="simulate", field="solver")
+    t = time_grid(tf, dt)
+    dt = float(t[1] - t[0])
+    rtol = _positive("rtol", rtol)
+    atol = _positive("atol", atol)
+    opts = dict(solver_options or {})
+
+    model = system.model(radiation="external" if radiation == "convolution" else "state_space")
+    ref = system.model("state_space") if radiation == "convolution" else None
+    u = input_matrix(model, t, inputs)
+    varying = bool(u.size) and bool(np.any(u != u[:, :1]))
+    problem = Problem(t=t, x0=_initial_state(model, x0, ref), u=u,
+                      p=_parameter_vector(model, parameters), varying_inputs=varying,
+                      progress=progress)
+    rows = select_outputs(model, outputs)
+    evaluator = _OutputEvaluator(model, rows, problem)
+    wall_build = _time.perf_counter()
+
+    if radiation == "convolution":
+        from floatsys import convolution
+
+        kernel = convolution.hydro_kernel(_system_hydro(system), tuple(model.memory_dofs))
+        states, mu = convolution.integrate(
+            model, problem, kernel,
+            kernel_length=convolution.KERNEL_LENGTH if kernel_length is None else kernel_length,
+        )
+        evaluator(0, states, mu)
+    else:
+        if kernel_length is not None:
+            raise ModelError("only the convolution path has a kernel", owner="simulate",
+                             field="kernel_length")
+        evaluator(0, problem.x0[:, None])
+        if solver == "rk4":
+            from floatsys.solvers import rk4
+
+            unknown = set(opts) - {"substeps", "jit", "chunk"}
+            if unknown:
+                raise ModelError(f"rk4 accepts substeps, jit and chunk, not {sorted(unknown)}",
+                                 owner="simulate", field="solver_options")
+            chunks = rk4.integrate(model, problem, **opts)
+        else:
+            from floatsys.solvers import sundials
+
+            chunks = sundials.integrate(model, problem, method=solver, rtol=rtol, atol=atol,
+                                        options=opts)
+        try:
+            for k, states in chunks:
+                evaluator(k + 1, states)
+        except RuntimeError as exc:
+            if isinstance(exc, FloatsysError):
+                raise
+            from floatsys.errors import SimulationError
+
+            raise SimulationError(f"{solver}: {exc}") from exc
+    wall = _time.perf_counter() - wall0
+    names = [model.outputs[i].name for i in rows]
+    _check_finite(evaluator.values, t, names, solver)
+
+    from floatsys import __version__
+
+    attrs: dict[str, Any] = {
+        "model": str(getattr(system, "name", type(system).__name__)),
+        "solver": solver,
+        "radiation": radiation,
+        "tf": float(t[-1]),
+        "dt": dt,
+        "wall_time_s": wall,
+        "build_time_s": wall_build - wall0,
+        "n_output_times": t.size,
+        "floatsys_version": __version__,
+    }
+    if solver != "rk4":
+        attrs.update(rtol=rtol, atol=atol)
+    if opts:
+        attrs["solver_options"] = repr(opts)
+    attrs["stats"] = dict(problem.stats)
+    return build_results(t, names, [model.outputs[i].unit for i in rows], evaluator.values,
+                         attrs)
+
+
+def _system_hydro(system: Any) -> Any:
+    """The system's HydroData (for the convolution kernel)."""
+    hydro = getattr(system, "hydro", None)
+    if hydro is None:
+        raise ModelError("the convolution path needs the system's hydro data (system.hydro)",
+                         owner="simulate", field="radiation")
+    return hydro

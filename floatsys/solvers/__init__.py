@@ -1,0 +1,67 @@
+"""Time integrators for a compiled :class:`floatsys.system.OdeModel`.
+
+Each integrator takes a :class:`Problem` (time grid, initial state, inputs held per output
+interval, parameter vector) and returns the states on the output grid plus solver statistics.
+``simulate.py`` chooses one; this package knows nothing about results or bodies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class Problem:
+    """One initial-value problem on a uniform output grid.
+
+    Attributes
+    ----------
+    t
+        Output times (s), uniform step ``dt``, shape (N + 1,).
+    x0
+        Initial state, shape (nx,).
+    u
+        Inputs, shape (nu, N + 1); column k is held constant over [t_k, t_{k+1}).
+    p
+        Parameter vector, shape (np,).
+    varying_inputs
+        True when the columns of ``u`` differ (the integrators then restart at every step).
+    progress
+        Show a progress bar (tqdm).
+    """
+
+    t: np.ndarray
+    x0: np.ndarray
+    u: np.ndarray
+    p: np.ndarray
+    varying_inputs: bool = False
+    progress: bool = False
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+    @property
+    def n_steps(self) -> int:
+        return self.t.size - 1
+
+
+def progress_bar(total: int, enabled: bool, desc: str) -> Any:
+    """A tqdm bar over ``total`` steps, or a no-op object when disabled."""
+    if enabled:
+        from tqdm.auto import tqdm
+
+        return tqdm(total=total, desc=desc, unit="step", leave=False)
+    return _NoBar()
+
+
+class _NoBar:
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def close(self) -> None:
+        pass

@@ -1,0 +1,107 @@
+"""Fixed-step classical Runge-Kutta (the reference ``Solve_RK4``), run inside CasADi.
+
+One RK4 step is a CasADi ``Function``; ``Function.mapaccum`` repeats it over a chunk of steps
+in one C++ loop, so there is no Python call per step. The chunk Function is built once per
+chunk length (not per horizon: building for a 100 000-step grid costs seconds, see
+DESIGN.md section 8) and reused for every chunk. Inputs are held over each step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from floatsys.errors import ModelError, SimulationError
+from floatsys.solvers import Problem, progress_bar
+
+#: Steps per mapaccum chunk: large enough that the Python loop is negligible, small enough to
+#: build in milliseconds.
+CHUNK = 2000
+
+
+def rk4_step_function(model: Any, dt: float, substeps: int = 1) -> ca.Function:
+    """CasADi Function ``[x, t, u, p] -> [x(t + dt)]``: ``substeps`` RK4 steps of dt/substeps."""
+    x = ca.SX.sym("x", model.x.numel())
+    t = ca.SX.sym("t")
+    u = ca.SX.sym("u", model.u.numel())
+    p = ca.SX.sym("p", model.p.numel())
+    h = dt / substeps
+    xk, tk = x, t
+    for _ in range(substeps):
+        k1 = model.ode(tk, xk, u, p)
+        k2 = model.ode(tk + h / 2, xk + h / 2 * k1, u, p)
+        k3 = model.ode(tk + h / 2, xk + h / 2 * k2, u, p)
+        k4 = model.ode(tk + h, xk + h * k3, u, p)
+        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        tk = tk + h
+    return ca.Function("rk4_step", [x, t, u, p], [xk])
+
+
+def integrate(
+    model: Any, problem: Problem, *, substeps: int = 1, jit: bool = False, chunk: int = CHUNK
+) -> Iterator[tuple[int, ca.DM]]:
+    """Integrate with fixed-step RK4 at the output step, chunk by chunk.
+
+    Parameters
+    ----------
+    model
+        ``OdeModel`` with ``radiation="state_space"``.
+    problem
+        The initial-value problem; ``problem.stats`` receives ``n_steps`` and ``substeps``.
+    substeps
+        RK4 steps per output interval (1: the reference, step = dt).
+    jit
+        Compile the chunk Function with CasADi's jit (needs a C compiler; faster for runs of
+        many chunks, slower to build).
+    chunk
+        Steps per ``mapaccum`` call.
+
+    Yields
+    ------
+    k, states
+        Chunk start index k and the states at ``t[k+1 : k+m+1]`` as a CasADi DM (nx, m).
+    """
+    if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
+        raise ModelError(f"must be a positive integer, got {substeps!r}", owner="rk4",
+                         field="substeps")
+    step = rk4_step_function(model, problem.dt, int(substeps))
+    n = problem.n_steps
+    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}} if jit else {}
+    funcs: dict[int, ca.Function] = {}
+
+    def chunk_fn(m: int) -> ca.Function:
+        if m not in funcs:
+            acc = step.mapaccum("rk4_chunk", m)
+            if jit:
+                xs = ca.MX.sym("x", problem.x0.size)
+                ts = ca.MX.sym("t", 1, m)
+                us = ca.MX.sym("u", problem.u.shape[0], m)
+                ps = ca.MX.sym("p", problem.p.size)
+                acc = ca.Function("rk4_chunk_jit", [xs, ts, us, ps], [acc(xs, ts, us, ps)], opts)
+            funcs[m] = acc
+        return funcs[m]
+
+    bar = progress_bar(n, problem.progress, "rk4")
+    x: Any = problem.x0
+    u_const = problem.u[:, :1] if not problem.varying_inputs else None
+    k = 0
+    try:
+        while k < n:
+            m = min(chunk, n - k)
+            u = u_const if u_const is not None else problem.u[:, k:k + m]
+            xs = chunk_fn(m)(x, problem.t[k:k + m][None, :], u, problem.p)
+            x = xs[:, -1]
+            if not np.all(np.isfinite(np.asarray(x))):
+                raise SimulationError(
+                    f"rk4: non-finite state by t = {problem.t[k + m]:g} s (dt = {problem.dt:g} s "
+                    "may be too large for the stiffest mode; try substeps or cvodes)"
+                )
+            yield k, xs
+            k += m
+            bar.update(m)
+    finally:
+        bar.close()
+    problem.stats.update({"n_steps": n * int(substeps), "substeps": int(substeps)})
