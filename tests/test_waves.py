@@ -24,7 +24,6 @@ from floatsys.waves import (
     spectral_moments,
     wavenumber,
 )
-from tests.conftest import shared_file
 
 G = 9.81
 ETA_FILE = "HydroChrono/demos/sphere/eta/eta.txt"
@@ -317,8 +316,8 @@ def test_elevation_series_of_a_regular_wave_has_its_kinematics():
                                atol=1e-10)
 
 
-def test_elevation_series_reads_hydrochrono_eta():
-    path = shared_file(ETA_FILE)
+def test_elevation_series_reads_hydrochrono_eta(shared):
+    path = shared(ETA_FILE)
     wave = ElevationSeries.from_file(path)
     assert wave.time.size == 40001
     assert wave.dt == pytest.approx(0.015, rel=1e-12)
@@ -538,11 +537,11 @@ def test_from_spectrum_leaves_the_callers_arrays_writable():
     assert err.value.field == "Tp"
 
 
-def test_regular_wave_matches_wec_sim_rm3_elevation():
+def test_regular_wave_matches_wec_sim_rm3_elevation(shared):
     """WEC-Sim's RM3 run (H = 2.5 m, T = 8 s, 100 s cosine ramp) printed its wave elevation."""
     from scipy.io import loadmat
 
-    path = shared_file("MHKiT-Python/examples/data/wave/RM3_matlabWorkspace_structure.mat")
+    path = shared("MHKiT-Python/examples/data/wave/RM3_matlabWorkspace_structure.mat")
     out = loadmat(path, squeeze_me=True, struct_as_record=False)["output"]
     t, eta = np.asarray(out.wave.time, dtype=float), np.asarray(out.wave.elevation, dtype=float)
     wave = RegularWave(1.25, 8.0, ramp_time=100.0)
