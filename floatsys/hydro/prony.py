@@ -1,0 +1,480 @@
+"""Per-pair matrix-pencil fits of the radiation impulse responses, assembled into a RadiationFit.
+
+For each DOF pair (i, j), j >= i (K_ji = K_ij reuses the fit), ``K_ij(t)`` is sampled on a
+uniform grid and fitted as ``Re sum_k r_k e^{p_k t}`` (stable poles, conjugate pairs, no direct
+term) with the matrix-pencil method (Hua & Sarkar 1990). The order grows from 1 until the fit
+meets the tolerance or reaches ``max_order``.
+
+Tolerance
+    The fit quality of a pair is the coefficient of determination R² = 1 - SS_res / SS_tot
+    (SS_tot about the mean) of three things: K(t) on the fit grid, B(w) and A(w) - A_inf at the
+    data frequencies (the model's ``Re H`` and ``Im H / w``). A pair meets ``tolerance`` when
+    ``1 - R²`` of K and of B are both <= tolerance; A - A_inf is reported and used to choose
+    between orders, but not required, because BEM added mass and damping are only
+    approximately Kramers-Kronig consistent (the missing tail above w_max, irregular
+    frequencies), which caps the R² of A whatever the order.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from floatsys.errors import FitError
+from floatsys.hydro.irf import radiation_irf
+from floatsys.hydro.statespace import (
+    RadiationFit,
+    assemble,
+    warn_not_passive,
+)
+from floatsys.hydro.statespace import (
+    enforce_passivity as make_passive,
+)
+
+#: |K| envelope below this fraction of the pair's peak ends the automatic fit window.
+DECAY_FRACTION = 1e-3
+#: Upper bound of the number of samples of one pair's K(t).
+MAX_SAMPLES = 800
+
+
+class FitWarning(UserWarning):
+    """A pair did not reach the requested tolerance at max_order (the best order is kept)."""
+
+
+@dataclass
+class PairFit:
+    """Result of fitting one K_ij(t)."""
+
+    poles: np.ndarray
+    residues: np.ndarray
+    order: int
+    r2_k: float
+    r2_b: float
+    r2_a: float
+    converged: bool
+    reflected: int
+    n_samples: int = 0
+
+
+def matrix_pencil_poles(
+    y: np.ndarray, dt: float, order: int, pencil: int | None = None
+) -> np.ndarray:
+    """Continuous-time poles of a sampled sum of exponentials (matrix-pencil method).
+
+    Parameters
+    ----------
+    y
+        Samples y(k dt), k = 0..N-1.
+    dt
+        Sample interval (s).
+    order
+        Number of exponentials M.
+    pencil
+        Pencil parameter L (default N // 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex poles p (1/s), ``y(t) ~ sum r e^{p t}``; unstable and Nyquist poles included.
+    """
+    _, v = _pencil_svd(np.asarray(y, dtype=float), pencil)
+    return _poles_from_v(v, dt, order)
+
+
+def _pencil_svd(y: np.ndarray, pencil: int | None) -> tuple[np.ndarray, np.ndarray]:
+    n = y.size
+    ell = pencil if pencil is not None else max(2, n // 3)
+    rows = n - ell
+    idx = np.arange(rows)[:, None] + np.arange(ell + 1)[None, :]
+    hankel = y[idx]
+    _, s, vh = np.linalg.svd(hankel, full_matrices=False)
+    return s, vh.T
+
+
+def _poles_from_v(v: np.ndarray, dt: float, order: int) -> np.ndarray:
+    vm = v[:, :order]
+    v1, v2 = vm[:-1], vm[1:]
+    z = np.linalg.eigvals(np.linalg.pinv(v1) @ v2)
+    z = z[np.abs(z) > 1e-12]
+    return np.log(z.astype(complex)) / dt
+
+
+def _clean_poles(p: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
+    """Conjugate-closed stable poles: drop Nyquist (negative real z) poles, reflect unstable."""
+    nyq = np.pi / dt
+    p = p[np.abs(np.abs(p.imag) - nyq) > 1e-6 * nyq]
+    reflected = int(np.sum(p.real >= 0))
+    re = -np.abs(p.real)
+    re = np.where(re == 0, -1e-6 * np.maximum(np.abs(p), 1e-3), re)
+    p = re + 1j * p.imag
+    scale = np.maximum(np.abs(p), 1e-300)
+    real = p[np.abs(p.imag) <= 1e-9 * scale].real
+    upper = p[p.imag > 1e-9 * scale]
+    out = np.concatenate([real.astype(complex), upper, np.conj(upper)])
+    return out, reflected
+
+
+def _basis(poles: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Real time-domain basis (columns) for the conjugate-closed pole set."""
+    cols = []
+    for p in poles:
+        if p.imag == 0:
+            cols.append(np.exp(p.real * t))
+        elif p.imag > 0:
+            e = np.exp(p.real * t)
+            cols.append(e * np.cos(p.imag * t))
+            cols.append(e * np.sin(p.imag * t))
+    return np.stack(cols, axis=1) if cols else np.zeros((t.size, 0))
+
+
+def _basis_freq(poles: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Fourier transforms int_0^inf phi(t) e^{-iwt} dt of the columns of :func:`_basis`."""
+    cols = []
+    s = 1j * w
+    for p in poles:
+        if p.imag == 0:
+            cols.append(1.0 / (s - p.real))
+        elif p.imag > 0:
+            a, b = 1.0 / (s - p), 1.0 / (s - np.conj(p))
+            cols.append(0.5 * (a + b))
+            cols.append((a - b) / 2j)
+    return np.stack(cols, axis=1) if cols else np.zeros((w.size, 0), dtype=complex)
+
+
+def _residues(poles: np.ndarray, coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Complex (poles, residues) from real basis coefficients (conjugate-closed)."""
+    ps, rs = [], []
+    k = 0
+    for p in poles:
+        if p.imag == 0:
+            ps.append(complex(p.real))
+            rs.append(complex(coef[k]))
+            k += 1
+        elif p.imag > 0:
+            r = 0.5 * coef[k] - 0.5j * coef[k + 1]
+            ps.extend([p, np.conj(p)])
+            rs.extend([r, np.conj(r)])
+            k += 2
+    return np.array(ps, dtype=complex), np.array(rs, dtype=complex)
+
+
+def _physical_constraints(poles: np.ndarray) -> np.ndarray:
+    """Rows c with c @ coef = 0 for B(0) = int K dt = 0 and K'(0) = 0.
+
+    Both hold for any radiation kernel: B(w) -> 0 as w -> 0, and K is the cosine transform of
+    B (even in t), so K'(0) = 0 when B decays faster than 1/w^2. Without them the sign of the
+    fitted damping near w = 0 and above w_max (~ -K'(0)/w^2) is arbitrary, and the model is
+    not passive there.
+    """
+    dc = _basis_freq(poles, np.zeros(1)).real[0]
+    slope = []
+    for p in poles:
+        if p.imag == 0:
+            slope.append(p.real)
+        elif p.imag > 0:
+            slope.extend([p.real, p.imag])
+    return np.vstack([dc, np.array(slope)])
+
+
+def _lstsq_equality(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """argmin ||a x - b|| subject to c x = 0, through the null space of c."""
+    _, sv, vh = np.linalg.svd(c)
+    rank = int(np.sum(sv > 1e-12 * max(sv.max(), 1e-300)))
+    null = vh[rank:].T
+    if null.shape[1] == 0:
+        return np.zeros(a.shape[1])
+    y = np.linalg.lstsq(a @ null, b, rcond=None)[0]
+    return null @ y
+
+
+def _r2(data: np.ndarray, model: np.ndarray) -> float:
+    ss_tot = float(np.sum((data - data.mean()) ** 2))
+    ss_res = float(np.sum((data - model) ** 2))
+    if ss_tot == 0.0:
+        return 1.0 if ss_res == 0.0 else -np.inf
+    return 1.0 - ss_res / ss_tot
+
+
+def fit_pair(
+    k: np.ndarray,
+    dt: float,
+    omega: np.ndarray,
+    b_data: np.ndarray,
+    a_data: np.ndarray,
+    *,
+    tolerance: float,
+    max_order: int,
+    refit: str = "time",
+    zero_dc: bool = True,
+) -> PairFit:
+    """Fit one impulse response K(t) (samples k at t = n dt) with increasing order.
+
+    Parameters
+    ----------
+    k
+        K(n dt), n = 0..N-1 (N/m, N, N m).
+    dt
+        Sample interval (s).
+    omega, b_data, a_data
+        Data frequencies (rad/s), B(w) and A(w) - A_inf of the pair, for the R² of B and A.
+    tolerance
+        Required 1 - R² of K and B (see the module docstring).
+    max_order
+        Largest number of exponentials.
+    refit
+        ``"time"``: residues by least squares on K(t); ``"joint"``: on K(t) and, with equal
+        weight per sample set, on H(iw) = B + i w (A - A_inf).
+    zero_dc
+        Constrain the residues so that ``int_0^inf K dt = B(0) = 0`` and ``K'(0) = 0``
+        exactly (see :func:`_physical_constraints`).
+    """
+    t = dt * np.arange(k.size)
+    _, v = _pencil_svd(k, None)
+    best: PairFit | None = None
+    h_data = b_data + 1j * omega * a_data
+    k_norm = np.linalg.norm(k) / np.sqrt(k.size)
+    h_norm = np.linalg.norm(h_data) / np.sqrt(max(h_data.size, 1))
+    for order in range(1, min(max_order, v.shape[1] - 1) + 1):
+        p_raw = _poles_from_v(v, dt, order)
+        poles, reflected = _clean_poles(p_raw, dt)
+        if poles.size == 0:
+            continue
+        phi = _basis(poles, t)
+        if refit == "joint" and h_norm > 0:
+            phw = _basis_freq(poles, omega)
+            lhs = np.vstack([phi / k_norm / np.sqrt(k.size),
+                             phw.real / h_norm / np.sqrt(omega.size),
+                             phw.imag / h_norm / np.sqrt(omega.size)])
+            rhs = np.concatenate([k / k_norm / np.sqrt(k.size),
+                                  h_data.real / h_norm / np.sqrt(omega.size),
+                                  h_data.imag / h_norm / np.sqrt(omega.size)])
+        else:
+            lhs, rhs = phi, k
+        coef = (_lstsq_equality(lhs, rhs, _physical_constraints(poles)) if zero_dc
+                else np.linalg.lstsq(lhs, rhs, rcond=None)[0])
+        h_fit = _basis_freq(poles, omega) @ coef
+        r2_k = _r2(k, phi @ coef)
+        r2_b = _r2(b_data, h_fit.real)
+        r2_a = _r2(a_data, h_fit.imag / omega)
+        converged = (1 - r2_k) <= tolerance and (1 - r2_b) <= tolerance
+        ps, rs = _residues(poles, coef)
+        cand = PairFit(ps, rs, int(ps.size), r2_k, r2_b, r2_a, converged, reflected, k.size)
+        if converged:
+            return cand
+        if best is None or _score(cand) < _score(best):
+            best = cand
+    if best is None:
+        raise FitError("matrix pencil found no stable pole for this impulse response")
+    return best
+
+
+def _score(f: PairFit) -> float:
+    return max(1 - f.r2_k, 1 - f.r2_b, 0.1 * (1 - f.r2_a))
+
+
+def fit_radiation(
+    hydro: xr.Dataset,
+    *,
+    dofs: Sequence[str] | None = None,
+    tolerance: float = 1e-3,
+    max_order: int = 10,
+    t_end: float | None = None,
+    dt: float | None = None,
+    method: str = "matrix_pencil",
+    skip_threshold: float = 1e-3,
+    enforce_passivity: bool = True,
+    refit: str = "time",
+    tail: str = "auto",
+) -> RadiationFit:
+    """Fit the radiation memory of HydroData with one state-space model (see module docstring).
+
+    Parameters
+    ----------
+    hydro
+        HydroData; ``radiation_damping``, ``added_mass``, ``added_mass_inf`` are used.
+    dofs
+        DOF labels to include (default: all).
+    tolerance
+        Required ``1 - R²`` of K(t) and of B(w) per pair.
+    max_order
+        Largest number of poles per pair.
+    t_end
+        Length of the fitted K(t) window (s). Default: per pair, where the |K| envelope falls
+        below 1e-3 of its peak (+20 %), at most pi / dw (beyond, the finite frequency step
+        aliases K).
+    dt
+        Sample interval of K(t) (s). Default ``max(pi / (4 w_max), t_end / 800)``.
+    method
+        ``"matrix_pencil"`` (the only method).
+    skip_threshold
+        Off-diagonal pairs with ``peak |K_ij| < skip_threshold * sqrt(peak |K_ii| peak |K_jj|)``
+        and diagonal pairs below ``skip_threshold`` of the largest diagonal of the same kind
+        (translation / rotation) are not fitted (no states).
+    enforce_passivity
+        Correct a non-passive model by a minimal residue perturbation (FitError if that
+        fails); with False, a non-passive model is returned with a PassivityWarning.
+    refit
+        ``"time"`` or ``"joint"`` (least squares also on B and A - A_inf), see :func:`fit_pair`.
+    tail
+        High-frequency tail treatment of :func:`floatsys.hydro.irf.radiation_irf`.
+
+    Returns
+    -------
+    RadiationFit
+        With ``report``: Dataset over (influenced_dof, radiating_dof) of ``order``, ``r2_K``,
+        ``r2_B``, ``r2_A``, ``stable``, ``skipped``, ``converged``; attrs ``n_states``,
+        ``passivity_margin``, ``fit_time`` (s), ``tolerance``, ``irf_report``.
+    """
+    start_clock = time.perf_counter()
+    if method != "matrix_pencil":
+        raise FitError(f"fit_radiation: method={method!r}; only 'matrix_pencil' is implemented")
+    if refit not in ("time", "joint"):
+        raise FitError(f"fit_radiation: refit={refit!r}; expected 'time' or 'joint'")
+    if not (0 < tolerance < 1):
+        raise FitError(f"fit_radiation: tolerance={tolerance!r} must be in (0, 1) (it is 1 - R²)")
+    if max_order < 1:
+        raise FitError(f"fit_radiation: max_order={max_order!r} must be >= 1")
+    all_dofs = [str(d) for d in hydro["influenced_dof"].values]
+    dofs = list(all_dofs if dofs is None else dofs)
+    unknown = [d for d in dofs if d not in all_dofs]
+    if unknown:
+        raise FitError(f"fit_radiation: unknown DOFs {unknown}; the data have {all_dofs}")
+    sub = hydro.sel(influenced_dof=dofs, radiating_dof=dofs)
+    w = np.asarray(sub["omega"].values, dtype=float)
+    w_max = float(w[-1])
+    dw = float(np.median(np.diff(w))) if w.size > 1 else w_max
+    t_cap = np.pi / dw
+    if t_end is not None and t_end <= 0:
+        raise FitError(f"fit_radiation: t_end={t_end!r} must be positive (s)")
+    t_long_end = t_cap if t_end is None else t_end
+    if dt is None:
+        dt = max(np.pi / (4.0 * w_max), t_long_end / MAX_SAMPLES)
+    elif dt <= 0:
+        raise FitError(f"fit_radiation: dt={dt!r} must be positive (s)")
+    t_long = dt * np.arange(int(np.floor(t_long_end / dt)) + 1)
+    irf = radiation_irf(sub, t_long, tail=tail)
+    k_all = irf.values
+    b_all = sub["radiation_damping"].values
+    a_all = sub["added_mass"].values - sub["added_mass_inf"].values[None]
+    nd = len(dofs)
+    peak = np.abs(k_all).max(axis=0)
+    diag = np.diag(peak)
+    kinds = ["rotation" if d.rsplit(".", 1)[-1] in ("roll", "pitch", "yaw") else "translation"
+             for d in dofs]
+    kind_max = {kd: max([diag[i] for i in range(nd) if kinds[i] == kd], default=0.0)
+                for kd in set(kinds)}
+    fits: dict[tuple[int, int], PairFit] = {}
+    skipped = np.ones((nd, nd), dtype=bool)
+    # diagonal pairs first: an off-diagonal pair is negligible when one of its diagonals is
+    order = [(i, i) for i in range(nd)] + [(i, j) for i in range(nd) for j in range(i + 1, nd)]
+    for i, j in order:
+        if i == j:
+            negligible = diag[i] == 0 or diag[i] <= skip_threshold * kind_max[kinds[i]]
+        else:
+            negligible = (peak[i, j] == 0 or skipped[i, i] or skipped[j, j]
+                          or peak[i, j] < skip_threshold * np.sqrt(diag[i] * diag[j]))
+        if negligible:
+            continue
+        kij = k_all[:, i, j]
+        n_use = kij.size
+        if t_end is None:
+            env = np.abs(kij)
+            above = np.flatnonzero(env > DECAY_FRACTION * env.max())
+            n_use = min(kij.size, max(int(1.2 * (above[-1] + 1)), 4 * max_order + 8))
+        fits[(i, j)] = fit_pair(
+            kij[:n_use], dt, w, b_all[:, i, j], a_all[:, i, j],
+            tolerance=tolerance, max_order=max_order, refit=refit,
+        )
+        skipped[i, j] = skipped[j, i] = False
+    not_met = [f"{dofs[i]}/{dofs[j]} (1-R2 K {1 - f.r2_k:.2g}, B {1 - f.r2_b:.2g})"
+               for (i, j), f in fits.items() if not f.converged]
+    if not_met:
+        warnings.warn(
+            f"fit_radiation: tolerance {tolerance:g} not reached at max_order={max_order} for "
+            + ", ".join(not_met) + "; the best order was kept",
+            FitWarning,
+            stacklevel=2,
+        )
+    model = assemble(dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
+    iterations = 0
+    if not model.is_passive:
+        if enforce_passivity:
+            model, iterations = make_passive(model)
+        else:
+            warn_not_passive(model)
+    if iterations:
+        _rescore(fits, model, k_all, dt, w, b_all, a_all)
+    report = _report(dofs, fits, skipped, model, tolerance, iterations, irf)
+    report.attrs["fit_time"] = time.perf_counter() - start_clock
+    return model.with_report(report)
+
+
+def _rescore(
+    fits: dict[tuple[int, int], PairFit],
+    model: RadiationFit,
+    k_all: np.ndarray,
+    dt: float,
+    w: np.ndarray,
+    b_all: np.ndarray,
+    a_all: np.ndarray,
+) -> None:
+    """Recompute the R² of every pair from the final (passivity-corrected) model."""
+    h = model.frequency_response(w)
+    n_max = max(f.n_samples for f in fits.values())
+    k_model = model.impulse_response(dt * np.arange(n_max))
+    for (i, j), f in fits.items():
+        n = f.n_samples
+        f.r2_k = _r2(k_all[:n, i, j], k_model[:n, i, j])
+        f.r2_b = _r2(b_all[:, i, j], h[:, i, j].real)
+        f.r2_a = _r2(a_all[:, i, j], h[:, i, j].imag / w)
+
+
+def _report(
+    dofs: list[str],
+    fits: dict[tuple[int, int], PairFit],
+    skipped: np.ndarray,
+    model: RadiationFit,
+    tolerance: float,
+    iterations: int,
+    irf: xr.DataArray,
+) -> xr.Dataset:
+    nd = len(dofs)
+    order = np.zeros((nd, nd), dtype=int)
+    r2 = {name: np.full((nd, nd), np.nan) for name in ("r2_K", "r2_B", "r2_A")}
+    stable = np.ones((nd, nd), dtype=bool)
+    converged = np.ones((nd, nd), dtype=bool)
+    reflected = np.zeros((nd, nd), dtype=int)
+    for (i, j), f in fits.items():
+        for a, b in ((i, j), (j, i)):
+            order[a, b] = f.order
+            r2["r2_K"][a, b], r2["r2_B"][a, b], r2["r2_A"][a, b] = f.r2_k, f.r2_b, f.r2_a
+            stable[a, b] = bool(np.all(f.poles.real < 0))
+            converged[a, b] = f.converged
+            reflected[a, b] = f.reflected
+    pair = ("influenced_dof", "radiating_dof")
+    ds = xr.Dataset(
+        {
+            "order": (pair, order, {"long_name": "number of poles"}),
+            "r2_K": (pair, r2["r2_K"], {"long_name": "R² of K(t) on the fit window"}),
+            "r2_B": (pair, r2["r2_B"], {"long_name": "R² of B(w) at the data frequencies"}),
+            "r2_A": (pair, r2["r2_A"], {"long_name": "R² of A(w) - A_inf at the data frequencies"}),
+            "stable": (pair, stable),
+            "skipped": (pair, skipped, {"long_name": "negligible pair, not fitted"}),
+            "converged": (pair, converged, {"long_name": "tolerance met"}),
+            "reflected_poles": (pair, reflected, {"long_name": "unstable poles reflected"}),
+        },
+        coords={"influenced_dof": dofs, "radiating_dof": dofs},
+        attrs={
+            "n_states": model.n_states,
+            "passivity_margin": model.passivity_margin,
+            "passivity_iterations": iterations,
+            "tolerance": tolerance,
+            "irf_report": irf.attrs.get("report", ""),
+        },
+    )
+    return ds

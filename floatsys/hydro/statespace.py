@@ -1,0 +1,539 @@
+"""The assembled radiation state space (``RadiationFit``) and its passivity check/enforcement.
+
+Contract (docs/architecture.md): ``z' = A z + B v`` with ``v`` the velocities of ``dofs``;
+``C z`` approximates the memory integral ``mu(t) = int_0^t K(t - s) v(s) ds`` and the radiation
+memory force is ``-C z``. ``frequency_response(omega) = C (i w I - A)^-1 B``, which approximates
+``B(w) + i w (A(w) - A_inf)``; ``impulse_response(t) = C e^{A t} B`` approximates ``K(t)``.
+
+Fits made by :func:`floatsys.hydro.prony.fit_radiation` are built from SISO blocks in real
+modal form (one block per fitted (influenced, radiating) channel: a 1x1 block per real pole,
+a 2x2 rotation block per complex pair), so A is block diagonal and every block has a single
+input and a single output. A symmetric pair K_ij = K_ji (i != j) is realised by two copies of
+the same block, one driven by v_j feeding output i and one driven by v_i feeding output j; the
+2x2 transfer matrix [[0, h], [h, 0]] has McMillan degree 2 n, so no realisation of the coupling
+alone is leaner.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.linalg as sla
+import xarray as xr
+
+from floatsys.errors import FitError
+
+#: Number of log-spaced frequencies of the passivity check (plus pole frequencies).
+PASSIVITY_GRID_POINTS = 1500
+#: A model whose scaled margin is above -PASSIVITY_TOL counts as passive (round-off level).
+PASSIVITY_TOL = 1e-9
+
+
+class PassivityWarning(UserWarning):
+    """The radiation model is not passive (it can add energy) and was not corrected."""
+
+
+@dataclass(frozen=True)
+class Block:
+    """One SISO channel of the assembled model: states ``start:stop``, input ``radiating``
+    (index into ``dofs``), output ``influenced``; ``pair`` names the fitted pair it realises."""
+
+    influenced: int
+    radiating: int
+    start: int
+    stop: int
+    pair: tuple[int, int]
+
+
+def modal_realisation(
+    poles: np.ndarray, residues: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Real modal-form realisation of ``h(s) = sum_k r_k / (s - p_k)``.
+
+    Parameters
+    ----------
+    poles, residues
+        Complex arrays; complex poles must come with their conjugates (and conjugate residues),
+        so that the impulse response ``sum r_k e^{p_k t}`` is real.
+
+    Returns
+    -------
+    A, B, C
+        Real matrices (n x n, n x 1, 1 x n) with ``C e^{A t} B = sum_k r_k e^{p_k t}``.
+    """
+    poles = np.asarray(poles, dtype=complex)
+    residues = np.asarray(residues, dtype=complex)
+    a_rows: list[np.ndarray] = []
+    b_rows: list[float] = []
+    c_vals: list[float] = []
+    for p, r in zip(poles, residues, strict=True):
+        if abs(p.imag) <= 1e-12 * max(abs(p), 1e-300):
+            a_rows.append(np.array([[p.real]]))
+            b_rows.append(1.0)
+            c_vals.append(r.real)
+        elif p.imag > 0:
+            # xi' = p xi + v, output 2 Re(r xi) with xi = x + i y
+            a_rows.append(np.array([[p.real, -p.imag], [p.imag, p.real]]))
+            b_rows.extend([1.0, 0.0])
+            c_vals.extend([2.0 * r.real, -2.0 * r.imag])
+    a = sla.block_diag(*a_rows) if a_rows else np.zeros((0, 0))
+    return a, np.array(b_rows).reshape(-1, 1), np.array(c_vals).reshape(1, -1)
+
+
+@dataclass
+class RadiationFit:
+    """Assembled MIMO radiation state space (see the module docstring for the contract).
+
+    Attributes
+    ----------
+    dofs
+        DOF labels ``"<body>.<dof>"`` of the inputs (velocities) and outputs (memory terms).
+    A, B, C
+        State matrices: (nz x nz), (nz x ndof), (ndof x nz). ``C`` carries the SI units of K.
+    report
+        Per-pair fit report (``xarray.Dataset`` over influenced_dof x radiating_dof) or None.
+    blocks
+        The SISO blocks (empty for a model read from a file with another structure).
+    """
+
+    dofs: tuple[str, ...]
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    report: xr.Dataset | None = None
+    blocks: tuple[Block, ...] = ()
+    _margin: tuple[float, float] | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        self.dofs = tuple(str(d) for d in self.dofs)
+        self.A = np.asarray(self.A, dtype=float)
+        self.B = np.asarray(self.B, dtype=float)
+        self.C = np.asarray(self.C, dtype=float)
+        nz, nd = self.A.shape[0], len(self.dofs)
+        if self.A.shape != (nz, nz) or self.B.shape != (nz, nd) or self.C.shape != (nd, nz):
+            raise FitError(
+                f"RadiationFit: inconsistent shapes A {self.A.shape}, B {self.B.shape}, "
+                f"C {self.C.shape} for {nd} DOFs"
+            )
+
+    @property
+    def n_states(self) -> int:
+        """Number of radiation states."""
+        return int(self.A.shape[0])
+
+    @property
+    def stable(self) -> bool:
+        """True when every eigenvalue of A has a negative real part."""
+        return self.n_states == 0 or bool(np.linalg.eigvals(self.A).real.max() < 0)
+
+    def frequency_response(self, omega: np.ndarray) -> np.ndarray:
+        """``H(i w) = C (i w I - A)^-1 B`` ~ ``B(w) + i w (A(w) - A_inf)``, (n_omega, ndof, ndof).
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s).
+        """
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        nd = len(self.dofs)
+        if self.n_states == 0:
+            return np.zeros((w.size, nd, nd), dtype=complex)
+        if self.blocks:
+            return self._blockwise_response(w)
+        lam, v = np.linalg.eig(self.A)
+        if np.linalg.cond(v) < 1e8:
+            cv = self.C @ v
+            vb = np.linalg.solve(v, self.B)
+            d = 1.0 / (1j * w[:, None] - lam[None, :])
+            return np.einsum("ik,wk,kj->wij", cv, d, vb)
+        # defective or badly conditioned (companion forms): Hessenberg + solve per frequency
+        h, q = sla.hessenberg(self.A, calc_q=True)
+        qb = q.T @ self.B
+        cq = self.C @ q
+        eye = np.eye(self.n_states)
+        out = np.empty((w.size, nd, nd), dtype=complex)
+        for k, wk in enumerate(w):
+            out[k] = cq @ np.linalg.solve(1j * wk * eye - h, qb)
+        return out
+
+    def _blockwise_response(self, w: np.ndarray) -> np.ndarray:
+        nd = len(self.dofs)
+        out = np.zeros((w.size, nd, nd), dtype=complex)
+        for blk in self.blocks:
+            s = slice(blk.start, blk.stop)
+            out[:, blk.influenced, blk.radiating] += _siso_response(
+                self.A[s, s], self.B[s, blk.radiating], self.C[blk.influenced, s], w
+            )
+        return out
+
+    def impulse_response(self, t: np.ndarray) -> np.ndarray:
+        """``K(t) = C e^{A t} B``, shape (n_t, ndof, ndof) (N/m, N, N m per pair).
+
+        Parameters
+        ----------
+        t
+            Times (s), >= 0.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        nd = len(self.dofs)
+        if self.n_states == 0:
+            return np.zeros((t.size, nd, nd))
+        lam, v = np.linalg.eig(self.A)
+        if np.linalg.cond(v) < 1e8:
+            cv = self.C @ v
+            vb = np.linalg.solve(v, self.B)
+            e = np.exp(lam[None, :] * t[:, None])
+            return np.einsum("ik,tk,kj->tij", cv, e, vb).real
+        return np.stack([self.C @ sla.expm(self.A * tk) @ self.B for tk in t])
+
+    def restrict(self, dofs: Sequence[str]) -> RadiationFit:
+        """The model for a subset of the DOFs, without the states that served only the others.
+
+        States are grouped by the connected components of A's sparsity pattern; a component
+        is kept when a kept DOF drives it and it feeds a kept DOF.
+        """
+        missing = [d for d in dofs if d not in self.dofs]
+        if missing:
+            raise FitError(
+                f"RadiationFit.restrict: unknown DOFs {missing}; the model has {list(self.dofs)}"
+            )
+        cols = [self.dofs.index(d) for d in dofs]
+        keep = np.zeros(self.n_states, dtype=bool)
+        for comp in state_components(self.A):
+            driven = np.any(self.B[np.ix_(comp, cols)] != 0)
+            feeds = np.any(self.C[np.ix_(cols, comp)] != 0)
+            if driven and feeds:
+                keep[comp] = True
+        idx = np.flatnonzero(keep)
+        new_index = -np.ones(self.n_states, dtype=int)
+        new_index[idx] = np.arange(idx.size)
+        blocks = []
+        for blk in self.blocks:
+            if blk.influenced in cols and blk.radiating in cols and keep[blk.start]:
+                start = int(new_index[blk.start])
+                blocks.append(
+                    Block(
+                        cols.index(blk.influenced),
+                        cols.index(blk.radiating),
+                        start,
+                        start + blk.stop - blk.start,
+                        (cols.index(blk.pair[0]), cols.index(blk.pair[1])),
+                    )
+                )
+        report = None
+        if self.report is not None:
+            report = self.report.sel(influenced_dof=list(dofs), radiating_dof=list(dofs))
+        return RadiationFit(
+            dofs=tuple(dofs),
+            A=self.A[np.ix_(idx, idx)],
+            B=self.B[np.ix_(idx, cols)],
+            C=self.C[np.ix_(cols, idx)],
+            report=report,
+            blocks=tuple(blocks),
+        )
+
+    def passivity(self, omega: np.ndarray | None = None) -> tuple[float, float]:
+        """Worst scaled passivity margin and the frequency where it occurs.
+
+        The model is passive iff ``G(w) = H(iw) + H(iw)^H >= 0`` for all w. G is scaled by
+        ``S G S`` with ``S = diag(1 / sqrt(max_w G_ii))`` (dimensionless, same inertia), and the
+        margin is ``min_w lambda_min / max_w lambda_max``: negative means energy can be created.
+
+        Parameters
+        ----------
+        omega
+            Frequencies to check (rad/s); default: w = 0, a dense log grid around the poles and
+            the poles' imaginary parts.
+        """
+        w = self.passivity_grid() if omega is None else np.asarray(omega, dtype=float)
+        g, _ = self._scaled_hermitian(w)
+        if g is None:
+            return 0.0, 0.0
+        lam = np.linalg.eigvalsh(g)
+        lo = lam[:, 0]
+        k = int(np.argmin(lo))
+        top = float(lam[:, -1].max())
+        return (float(lo[k] / top) if top > 0 else float(lo[k])), float(w[k])
+
+    @property
+    def passivity_margin(self) -> float:
+        """Worst scaled min-eigenvalue of H + H^H relative to its max (see :meth:`passivity`)."""
+        if self._margin is None:
+            self._margin = self.passivity()
+        return self._margin[0]
+
+    @property
+    def is_passive(self) -> bool:
+        """True when :attr:`passivity_margin` is above -1e-9 (round-off)."""
+        return self.passivity_margin >= -PASSIVITY_TOL
+
+    def passivity_grid(self) -> np.ndarray:
+        """Frequencies (rad/s) of the default passivity check."""
+        if self.n_states == 0:
+            return np.array([0.0])
+        lam = np.linalg.eigvals(self.A)
+        mag = np.abs(lam)
+        lo, hi = max(mag.min(), 1e-6) * 1e-3, mag.max() * 1e2
+        grid = np.geomspace(lo, hi, PASSIVITY_GRID_POINTS)
+        extra = np.abs(lam.imag[lam.imag > 0])
+        return np.unique(np.concatenate([[0.0], grid, extra, extra * 0.99, extra * 1.01]))
+
+    def _scaled_hermitian(self, w: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        h = self.frequency_response(w)
+        g = h + np.conj(np.swapaxes(h, 1, 2))
+        d = np.einsum("wii->wi", g).real.max(axis=0)
+        active = d > 0
+        if not np.any(active):
+            return None, d
+        s = np.where(active, 1.0 / np.sqrt(np.where(active, d, 1.0)), 0.0)
+        g = g[:, active][:, :, active] * np.outer(s[active], s[active])[None]
+        return g, s
+
+    def report_table(self) -> str:
+        """The fit report as a printable table."""
+        if self.report is None:
+            return (f"radiation state space: {len(self.dofs)} DOFs, {self.n_states} states, "
+                    f"passivity margin {self.passivity_margin:.3g} (no fit report)")
+        return report_table(self.report)
+
+    def with_report(self, report: xr.Dataset) -> RadiationFit:
+        """A copy with another report."""
+        return replace(self, report=report)
+
+
+def _siso_response(a: np.ndarray, b: np.ndarray, c: np.ndarray, w: np.ndarray) -> np.ndarray:
+    lam, v = np.linalg.eig(a)
+    cv = c @ v
+    vb = np.linalg.solve(v, b)
+    return ((cv * vb)[None, :] / (1j * w[:, None] - lam[None, :])).sum(axis=1)
+
+
+def state_components(a: np.ndarray) -> list[np.ndarray]:
+    """Groups of coupled states: connected components of the sparsity graph of A."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = a.shape[0]
+    if n == 0:
+        return []
+    adj = csr_matrix((a != 0) | (a.T != 0))
+    ncomp, labels = connected_components(adj, directed=False)
+    return [np.flatnonzero(labels == k) for k in range(ncomp)]
+
+
+def assemble(
+    dofs: Sequence[str],
+    pair_models: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]],
+    report: xr.Dataset | None = None,
+) -> RadiationFit:
+    """Assemble SISO pair fits into one MIMO model.
+
+    Parameters
+    ----------
+    dofs
+        DOF labels.
+    pair_models
+        ``{(i, j): (poles, residues)}`` for i <= j (indices into ``dofs``); K_ji = K_ij.
+
+    Returns
+    -------
+    RadiationFit
+        States ordered by radiating DOF (all blocks driven by v_0 first, ...), as in the
+        HydroDyn ``.ss`` layout.
+    """
+    nd = len(dofs)
+    channels: list[tuple[int, int, tuple[int, int]]] = []
+    for (i, j) in pair_models:
+        channels.append((i, j, (i, j)))
+        if i != j:
+            channels.append((j, i, (i, j)))
+    channels.sort(key=lambda c: (c[1], c[0]))
+    a_blocks, blocks = [], []
+    b_cols: list[tuple[int, np.ndarray]] = []
+    c_rows: list[tuple[int, np.ndarray]] = []
+    start = 0
+    for out, inp, pair in channels:
+        a, b, c = modal_realisation(*pair_models[pair])
+        n = a.shape[0]
+        if n == 0:
+            continue
+        a_blocks.append(a)
+        b_cols.append((inp, b[:, 0]))
+        c_rows.append((out, c[0]))
+        blocks.append(Block(out, inp, start, start + n, pair))
+        start += n
+    nz = start
+    a_full = sla.block_diag(*a_blocks) if a_blocks else np.zeros((0, 0))
+    b_full = np.zeros((nz, nd))
+    c_full = np.zeros((nd, nz))
+    for blk, (inp, b), (out, c) in zip(blocks, b_cols, c_rows, strict=True):
+        b_full[blk.start:blk.stop, inp] = b
+        c_full[out, blk.start:blk.stop] = c
+    return RadiationFit(tuple(dofs), a_full, b_full, c_full, report=report, blocks=tuple(blocks))
+
+
+def enforce_passivity(
+    fit: RadiationFit, *, max_iter: int = 50, target: float = 0.0
+) -> tuple[RadiationFit, int]:
+    """Make a block-structured fit passive by the smallest residue (C) perturbation.
+
+    At each iteration the local minima of ``lambda_min(S (H + H^H) S)`` below ``target`` give
+    linear constraints ``u^T S Re H(w; C + dC) S u >= target`` (u: the eigenvector); the
+    perturbation minimises ``sum_pairs ||dK_pair||^2_L2 / ||K_pair||^2_L2`` subject to them
+    (the L2 norms are exact through each block's controllability Gramian). Poles are kept.
+
+    Returns
+    -------
+    RadiationFit, int
+        The corrected model and the number of iterations used.
+
+    Raises
+    ------
+    FitError
+        The model has no block structure, or stays non-passive after ``max_iter`` iterations
+        (the message gives the remaining violation).
+    """
+    if fit.n_states and not fit.blocks:
+        raise FitError("enforce_passivity: the model has no block structure (read from a file?)")
+    pairs = sorted({blk.pair for blk in fit.blocks})
+    rep = {p: next(b for b in fit.blocks if b.pair == p) for p in pairs}
+    grams, norms = {}, {}
+    for p, blk in rep.items():
+        s = slice(blk.start, blk.stop)
+        a, b, c = fit.A[s, s], fit.B[s, blk.radiating:blk.radiating + 1], fit.C[blk.influenced, s]
+        wc = sla.solve_continuous_lyapunov(a, -b @ b.T)
+        grams[p] = 0.5 * (wc + wc.T)
+        norms[p] = max(float(c @ grams[p] @ c), 1e-300)
+    offsets, n_par = {}, 0
+    for p in pairs:
+        offsets[p] = n_par
+        n_par += rep[p].stop - rep[p].start
+    # perturbations are measured as y = Q^(1/2) dc, Q the Gram (L2 norm of dK per pair)
+    q_inv_half = np.zeros((n_par, n_par))
+    for p in pairs:
+        o, n = offsets[p], rep[p].stop - rep[p].start
+        q = grams[p] / norms[p]
+        lam_q, vec_q = np.linalg.eigh(q)
+        lam_q = np.maximum(lam_q, 1e-12 * lam_q.max())
+        q_inv_half[o:o + n, o:o + n] = (vec_q / np.sqrt(lam_q)) @ vec_q.T
+    current = fit
+    w_grid = fit.passivity_grid()
+    for it in range(max_iter + 1):
+        g, s = current._scaled_hermitian(w_grid)
+        if g is None:
+            return current, it
+        # block models are symmetric (H_ji = H_ij), so H + H^H = 2 Re H is real
+        lam, vec = np.linalg.eigh(g.real)
+        lo = lam[:, 0]
+        scale = float(lam[:, -1].max())
+        if lo.min() / scale >= -PASSIVITY_TOL:
+            current._margin = None
+            return current, it
+        if it == max_iter:
+            break
+        bad = _local_minima(lo, min(target, -PASSIVITY_TOL) * scale)
+        active = np.flatnonzero(s > 0)
+        rows, rhs = [], []
+        for k in bad:
+            u = np.zeros(len(current.dofs))
+            u[active] = vec[k, :, 0] * s[active]
+            row = np.zeros(n_par)
+            for p in pairs:
+                blk = rep[p]
+                sl = slice(blk.start, blk.stop)
+                a = current.A[sl, sl]
+                b = current.B[sl, blk.radiating]
+                psi = np.linalg.solve(1j * w_grid[k] * np.eye(a.shape[0]) - a, b).real
+                i, j = p
+                weight = u[i] * u[j] * (1.0 if i == j else 2.0)
+                row[offsets[p]:offsets[p] + psi.size] += 2.0 * weight * psi
+            rows.append(row)
+            rhs.append(target * scale - lo[k])
+        dc = q_inv_half @ _least_distance(np.array(rows) @ q_inv_half, np.array(rhs))
+        c_new = current.C.copy()
+        for blk in current.blocks:
+            o = offsets[blk.pair]
+            c_new[blk.influenced, blk.start:blk.stop] += dc[o:o + blk.stop - blk.start]
+        current = replace(current, C=c_new, _margin=None)
+    margin = float(lo.min() / scale)
+    raise FitError(
+        f"radiation fit is not passive after {max_iter} correction iterations: H + H^H has a "
+        f"negative eigenvalue of {margin:.3g} relative to its largest at "
+        f"w = {w_grid[int(np.argmin(lo))]:.4g} rad/s; raise max_order or tolerance, or pass "
+        f"enforce_passivity=False to accept it with a warning"
+    )
+
+
+def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """min ||y|| subject to g y >= h (Lawson & Hanson's LDP, solved through NNLS)."""
+    from scipy.optimize import nnls
+
+    m, n = g.shape
+    e = np.vstack([g.T, h[None, :]])
+    f = np.zeros(n + 1)
+    f[-1] = 1.0
+    u, _ = nnls(e, f, maxiter=50 * (m + n))
+    r = e @ u - f
+    if abs(r[-1]) < 1e-14:
+        raise FitError("passivity enforcement: the linearised constraints are incompatible")
+    return -r[:n] / r[-1]
+
+
+def _local_minima(values: np.ndarray, threshold: float, limit: int = 400) -> np.ndarray:
+    """Grid points to constrain: every point below threshold (the worst ``limit`` of them)."""
+    idx = np.flatnonzero(values < threshold)
+    if idx.size == 0:
+        return np.array([int(np.argmin(values))])
+    if idx.size > limit:
+        idx = idx[np.argsort(values[idx])[:limit]]
+    return idx
+
+
+def warn_not_passive(fit: RadiationFit) -> None:
+    """Warn loudly that a model is not passive, with the size of the violation."""
+    margin, w = fit.passivity()
+    warnings.warn(
+        f"radiation state space is NOT passive: H + H^H has a negative eigenvalue of "
+        f"{margin:.3g} relative to its largest at w = {w:.4g} rad/s (it can add energy)",
+        PassivityWarning,
+        stacklevel=3,
+    )
+
+
+def report_table(report: xr.Dataset) -> str:
+    """Format a fit report Dataset (per pair: order, R² of K, B, A; stable; skipped)."""
+    lines = [
+        f"{'influenced':>16s} {'radiating':>16s} {'order':>5s} {'R2_K':>9s} {'R2_B':>9s} "
+        f"{'R2_A':>9s} {'stable':>6s} {'met':>4s}"
+    ]
+    dofs_i = [str(v) for v in report["influenced_dof"].values]
+    dofs_j = [str(v) for v in report["radiating_dof"].values]
+    skipped = 0
+    for a, di in enumerate(dofs_i):
+        for b, dj in enumerate(dofs_j):
+            if b < a:
+                continue
+            if bool(report["skipped"].values[a, b]):
+                skipped += 1
+                continue
+            lines.append(
+                f"{di:>16s} {dj:>16s} {int(report['order'].values[a, b]):5d} "
+                f"{report['r2_K'].values[a, b]:9.6f} {report['r2_B'].values[a, b]:9.6f} "
+                f"{report['r2_A'].values[a, b]:9.6f} "
+                f"{'yes' if report['stable'].values[a, b] else 'NO':>6s} "
+                f"{'yes' if report['converged'].values[a, b] else 'no':>4s}"
+            )
+    at = report.attrs
+    iters = at.get("passivity_iterations", 0)
+    corrected = f" (after {iters} correction iterations)" if iters else ""
+    lines.append(
+        f"pairs fitted: {len(lines) - 1} (j >= i; K_ji = K_ij reuses the fit), negligible pairs "
+        f"skipped: {skipped}; states: {at.get('n_states', '?')}; passivity margin: "
+        f"{at.get('passivity_margin', float('nan')):.3g}"
+        f"{corrected}; tolerance {at.get('tolerance', float('nan')):g} (1 - R2); "
+        f"fit time {at.get('fit_time', float('nan')):.3f} s"
+    )
+    return "\n".join(lines)
