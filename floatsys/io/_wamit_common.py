@@ -262,8 +262,7 @@ def resolve_rho_g(
         rho_v, notes["rho_source"] = file_rho, f"file ({header.file.name})"
     else:
         raise MissingDensityError(
-            f"{what} does not state the water density; pass rho= (kg/m^3), e.g. "
-            "rho=1025.0",
+            f"no water density in {what}; pass rho= (kg/m^3), e.g. rho=1025.0",
             file=file,
             field="rho",
         )
@@ -275,8 +274,7 @@ def resolve_rho_g(
     elif file_g is not None:
         g_v, notes["g_source"] = file_g, f"file ({header.file.name})"
     else:
-        raise HydroFileError(f"{what} does not state gravity; pass g= (m/s^2)", file=file,
-                             field="g")
+        raise HydroFileError(f"no gravity in {what}; pass g= (m/s^2)", file=file, field="g")
     for name, v in (("rho", rho_v), ("g", g_v)):
         if not np.isfinite(v) or v <= 0:
             raise HydroFileError(f"{name} = {v!r} must be a positive number", file=file,
