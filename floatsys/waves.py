@@ -912,13 +912,20 @@ class ElevationSeries(Wave):
         Extra ramp (s); default 0 (use the record as it is; a record usually carries its own).
     g, water_depth
         Gravity (m/s^2) and depth (m).
+    omega_max
+        ``None`` (keep all N // 2 components) or a cut-off (rad/s): components above it are
+        dropped, so the wave is the low-pass filtered record (no longer exact at the samples).
+        Use it to keep only the band the excitation data cover: a 600 s record sampled at
+        0.015 s has 20000 components up to 209 rad/s.
 
     Notes
     -----
     The record minus its mean is extended periodically with period N dt; its N-point discrete
     Fourier series (components at w_j = 2 pi j / (N dt), j = 1..N/2) reproduces the samples to
     rounding error. Between samples it is the trigonometric interpolant; beyond the record it
-    repeats. The mean is ``mean_level`` and is not a component.
+    repeats. A record whose last sample differs from its first has a jump in that extension,
+    which spreads a little energy over all frequencies. The mean is ``mean_level`` and is not a
+    component.
     """
 
     time: Any
@@ -927,8 +934,12 @@ class ElevationSeries(Wave):
     ramp_time: float | None = 0.0
     g: float = DEFAULT_G
     water_depth: float = math.inf
+    omega_max: float | None = None
 
     def __post_init__(self) -> None:
+        if self.omega_max is not None:
+            object.__setattr__(self, "omega_max", _real(self.omega_max, "omega_max",
+                                                        positive=True))
         t = np.array(self.time, dtype=float).reshape(-1) if _arraylike(self.time) else None
         e = np.array(self.eta, dtype=float).reshape(-1) if _arraylike(self.eta) else None
         if t is None or np.ndim(self.time) != 1 or t.size < 2 or not np.all(np.isfinite(t)):
@@ -1034,6 +1045,9 @@ class ElevationSeries(Wave):
             amp[-1] *= 0.5  # the Nyquist term appears once in the inverse transform
         omega = 2.0 * math.pi * j / (n * self.dt)
         phase = np.angle(spec[1:]) - omega * self.time[0]
+        if self.omega_max is not None:
+            keep = omega <= self.omega_max
+            omega, amp, phase = omega[keep], amp[keep], phase[keep]
         k = _wavenumber(_NP, omega, self.water_depth, self.g)
         comps = WaveComponents(omega, amp, phase, np.full(omega.size, self.direction), k)
         for v in comps:
@@ -1041,7 +1055,7 @@ class ElevationSeries(Wave):
         return comps
 
     def components(self) -> WaveComponents:
-        """The Fourier components (N // 2 of them)."""
+        """The Fourier components (N // 2 of them, fewer with ``omega_max``)."""
         return WaveComponents(*(v.copy() for v in self._components))
 
     def parameters(self) -> list[WaveParameter]:

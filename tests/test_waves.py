@@ -547,3 +547,21 @@ def test_regular_wave_matches_wec_sim_rm3_elevation(shared):
     wave = RegularWave(1.25, 8.0, ramp_time=100.0)
     # both are double-precision evaluations of the same closed form: rounding only
     np.testing.assert_allclose(wave.elevation(t), eta, rtol=0, atol=1e-12)
+
+
+def test_elevation_series_band_limit():
+    t = np.arange(200) * 0.1  # record of 20 s: harmonics of 2 pi / 20 rad/s
+    w0 = 2 * math.pi / 20.0
+    low = 0.5 * np.cos(3 * w0 * t + 0.2) + 0.3 * np.sin(8 * w0 * t)
+    high = 0.05 * np.cos(60 * w0 * t - 1.0)  # 18.8 rad/s
+    full = ElevationSeries(t, low + high)
+    cut = ElevationSeries(t, low + high, omega_max=10.0)
+    assert full.components().omega.size == 100
+    c = cut.components()
+    assert c.omega.size == 31 and c.omega.max() <= 10.0  # j w0 <= 10 rad/s: j = 1..31
+    np.testing.assert_allclose(c.omega[c.amplitude > 1e-12], [3 * w0, 8 * w0], rtol=1e-14)
+    np.testing.assert_allclose(cut.elevation(t), low, atol=1e-12)
+    np.testing.assert_allclose(full.elevation(t), low + high, atol=1e-12)
+    with pytest.raises(ModelError) as err:
+        ElevationSeries(t, low, omega_max=0.0)
+    assert err.value.field == "omega_max"
