@@ -154,6 +154,9 @@ class Statement:
         ``<damper>.tension``), its derivative with respect to the damping parameter ``dF/db``
         (so that a damper adds ``b dF/db`` and absorbs ``b (dF/db)^2``; ``-v_rel`` for a PTO),
         and its relative displacement (PTO) or elongation (tether).
+    damping_scale
+        Physical damping scale (N s/m): the parameter's nominal, or ``m_eff w`` (see
+        :func:`_damping_scale`) when that is the unit default.
     """
 
     problem: Any
@@ -175,6 +178,7 @@ class Statement:
     force: ca.Function
     gain: ca.Function
     stroke: ca.Function
+    damping_scale: float
 
 
 def _names(signals: Any) -> list[str]:
@@ -286,6 +290,30 @@ def _check_ramped(model: Any, p: np.ndarray, window: tuple[float, float], t_peri
                        f"start a periodic window after the ramp, or use periodic=False")
 
 
+def _damping_scale(model: Any, gain: ca.Function, p: np.ndarray, t_period: float,
+                   nominal: float) -> float:
+    """A physical damping scale (N s/m) when the parameter's nominal is the unit default.
+
+    ``m_eff w``: the effective mass that the damper's own force accelerates,
+    ``m_eff = 1 / |d(dg/dt)/dF|`` with ``g = dF/db`` (so ``-v_rel`` for a PTO), at the rest
+    state, times the wave frequency. For a single heaving body ``m + A_inf``; the optimal
+    damping of a body near resonance is of that order.
+    """
+    if nominal != 1.0 and math.isfinite(nominal) and nominal > 0:
+        return nominal
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", len(model.states))
+    u = ca.SX.sym("u", len(model.inputs))
+    g = gain(t, x, u, ca.DM(p))
+    gdot = ca.jtimes(g, x, model.ode(t, x, u, ca.DM(p)))
+    sens = ca.Function("sens", [t, x, u], [ca.jacobian(gdot, u)])
+    s = np.abs(np.asarray(sens(0.0, np.asarray(model.x0, float), np.zeros(len(model.inputs)))))
+    peak = float(s.max()) if s.size else 0.0
+    if not (math.isfinite(peak) and peak > 0):
+        return 1.0
+    return 2 * math.pi / t_period / peak
+
+
 def _positive_nominal(value: float | None, fallback: float, field_name: str) -> float:
     nominal = fallback if value is None else float(value)
     if not (math.isfinite(nominal) and nominal > 0):
@@ -358,20 +386,22 @@ def state_problem(problem: Problem) -> Statement:
     if periodic:
         _check_ramped(model, p, (t_start, t_end), t_period)
 
+    force, gain, stroke = _connection_functions(model, name, kind, ic)
+    b_scale = _damping_scale(model, gain, p, t_period, float(model.parameters[ic].nominal))
     if control == "force":
-        sig = model.inputs[ii]
-        nominal = _positive_nominal(
-            problem.force_nominal,
-            float(problem.force_limit) if problem.force_limit is not None else float(sig.nominal),
-            "force_nominal")
+        fallback = float(model.inputs[ii].nominal)
+        if problem.force_limit is not None:
+            fallback = float(problem.force_limit)
+        elif fallback == 1.0:
+            fallback = math.nan  # the Signal default: solve() takes it from the initial guess
+        nominal = fallback if problem.force_nominal is None else _positive_nominal(
+            problem.force_nominal, fallback, "force_nominal")
     else:
-        sig = model.parameters[ic]
-        fallback = float(sig.nominal)
-        if math.isfinite(bounds[1]) and bounds[1] > 0 and fallback == 1.0:
-            fallback = bounds[1]  # a unit nominal is the Signal default, the bound says more
+        fallback = b_scale
+        if math.isfinite(bounds[1]) and bounds[1] > 0:
+            fallback = min(fallback, bounds[1])
         nominal = _positive_nominal(problem.b_nominal, fallback, "b_nominal")
 
-    force, gain, stroke = _connection_functions(model, name, kind, ic)
     x0 = np.asarray(model.initial_state() if hasattr(model, "initial_state") else model.x0,
                     dtype=float)
     return Statement(
@@ -380,5 +410,5 @@ def state_problem(problem: Problem) -> Statement:
         window=(t_start, t_end), periodic=periodic, x0=x0, bounds=bounds, nominal=nominal,
         stroke_limit=(None if control != "force" or problem.stroke_limit is None
                       else float(problem.stroke_limit)),
-        wave_period=t_period, force=force, gain=gain, stroke=stroke,
+        wave_period=t_period, force=force, gain=gain, stroke=stroke, damping_scale=b_scale,
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -105,13 +106,17 @@ def _state_scale(st: Statement, x_guess: np.ndarray) -> np.ndarray:
     return scale
 
 
+def _gain_at(st: Statement, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """dF/db of the controlled element along a trajectory."""
+    n = t.size
+    return np.asarray(st.gain.map(n)(t[None, :], x, np.zeros((len(st.model.inputs), n)),
+                                     np.repeat(st.p[:, None], n, axis=1))).ravel()
+
+
 def _power_scale(st: Statement, grid: Grid, x_guess: np.ndarray, c_guess: np.ndarray) -> float:
     """Power scale (W): nominal control times the peak of dF/db squared (or of dF/db for a
     force), from the initial guess."""
-    n = grid.n
-    g = np.asarray(st.gain.map(n + 1)(grid.nodes[None, :], x_guess,
-                                      np.zeros((len(st.model.inputs), n + 1)),
-                                      np.repeat(st.p[:, None], n + 1, axis=1))).ravel()
+    g = _gain_at(st, grid.nodes, x_guess)
     peak = float(np.abs(g).max())
     if peak == 0 or not math.isfinite(peak):
         return 1.0
@@ -204,8 +209,18 @@ def solve(
     st = state_problem(problem)
     grid = make_grid(st, n_intervals, dt)
     c0 = _initial_control(st)
-    x_default = simulate_guess(st, grid, c0, t_from=0.0)
-    c_guess = np.full(grid.n, c0)
+    if st.control == "force":
+        # a passive damper of the physical damping scale gives the guess and the force scale
+        damped = replace(st, control="damping", bounds=(0.0, math.inf))
+        x_default = simulate_guess(damped, grid, st.damping_scale, t_from=0.0)
+        g = _gain_at(st, grid.nodes, x_default)
+        c_guess = np.clip(st.damping_scale * g[:-1], *st.bounds)
+        if not math.isfinite(st.nominal):
+            peak = float(np.abs(c_guess).max())
+            st = replace(st, nominal=peak if math.isfinite(peak) and peak > 0 else 1.0)
+    else:
+        x_default = simulate_guess(st, grid, c0, t_from=0.0)
+        c_guess = np.full(grid.n, c0)
     if warm_start is not None:
         x_guess, c_guess = _guess_from_dataset(st, grid, warm_start, x_default, c0)
     else:
