@@ -1,0 +1,94 @@
+"""``floatsys fit FILE``: fit the radiation state space of a hydro file and print the report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register the ``fit`` sub-command and return its parser."""
+    p = subparsers.add_parser(
+        "fit",
+        help="fit the radiation memory (state space) and print the fit report",
+        description="Fit K(t) of every DOF pair with matrix-pencil state-space models, check "
+        "passivity and print the per-pair report.",
+    )
+    p.add_argument("file", help="hydro file: WAMIT .out / numeric set, Capytaine .nc, BEMIO .h5")
+    p.add_argument("--rho", type=float, default=None, help="water density (kg/m^3)")
+    p.add_argument("--g", type=float, default=None, help="gravity (m/s^2)")
+    p.add_argument("--tolerance", type=float, default=1e-3,
+                   help="required 1 - R^2 of K(t) and B(w) per pair (default 1e-3)")
+    p.add_argument("--max-order", type=int, default=10, help="largest order per pair (default 10)")
+    p.add_argument("--no-passivity", action="store_true",
+                   help="do not correct a non-passive fit (warn instead)")
+    p.add_argument("--ss", metavar="OUT.ss", default=None,
+                   help="also write the model as an OpenFAST HydroDyn .ss file")
+    p.add_argument("--plot", metavar="OUT.png", default=None,
+                   help="plot K(t), B(w), A(w) - A_inf, data vs fit, for the diagonal pairs")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``floatsys fit``; returns the exit code."""
+    from floatsys.hydro.prony import fit_radiation
+    from floatsys.io.dispatch import read_hydro
+
+    hydro = read_hydro(args.file, rho=args.rho, g=args.g)
+    fit = fit_radiation(hydro, tolerance=args.tolerance, max_order=args.max_order,
+                        enforce_passivity=not args.no_passivity)
+    print(f"{args.file}: radiation state-space fit")
+    print(fit.report.attrs.get("irf_report", ""))
+    print()
+    print(fit.report_table())
+    if args.ss:
+        from floatsys.io.openfast_ss import write_ss
+
+        print(f"wrote {write_ss(fit, args.ss)}")
+    if args.plot:
+        print(f"wrote {plot_fit(hydro, fit, args.plot)}")
+    return 0
+
+
+def plot_fit(hydro: Any, fit: Any, path: str | Path) -> Path:
+    """Plot data vs fit of K(t), B(w), A(w) - A_inf for the fitted diagonal pairs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from floatsys.hydro.irf import radiation_irf
+
+    dofs = [d for k, d in enumerate(fit.dofs) if not bool(fit.report["skipped"].values[k, k])]
+    w = hydro["omega"].values
+    t = np.linspace(0.0, min(60.0, np.pi / float(np.median(np.diff(w)))), 801)
+    k_data = radiation_irf(hydro, t).sel(influenced_dof=dofs, radiating_dof=dofs).values
+    k_fit = fit.restrict(dofs).impulse_response(t)
+    h_fit = fit.restrict(dofs).frequency_response(w)
+    sub = hydro.sel(influenced_dof=dofs, radiating_dof=dofs)
+    b = sub["radiation_damping"].values
+    a = sub["added_mass"].values - sub["added_mass_inf"].values[None]
+    fig, axes = plt.subplots(len(dofs), 3, figsize=(13, 2.6 * max(len(dofs), 1)), squeeze=False)
+    for r, d in enumerate(dofs):
+        ax = axes[r]
+        ax[0].plot(t, k_data[:, r, r], "k", label="data")
+        order = int(fit.report["order"].sel(influenced_dof=d, radiating_dof=d))
+        ax[0].plot(t, k_fit[:, r, r], "r--", label=f"fit (order {order})")
+        ax[1].plot(w, b[:, r, r], "k", w, h_fit[:, r, r].real, "r--")
+        ax[2].plot(w, a[:, r, r], "k", w, h_fit[:, r, r].imag / w, "r--")
+        ax[0].set_ylabel(d)
+        ax[0].legend(fontsize=7)
+    axes[0][0].set_title("K(t)")
+    axes[0][1].set_title("B(w)")
+    axes[0][2].set_title("A(w) - A_inf")
+    axes[-1][0].set_xlabel("t (s)")
+    axes[-1][1].set_xlabel("w (rad/s)")
+    axes[-1][2].set_xlabel("w (rad/s)")
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
