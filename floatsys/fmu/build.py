@@ -1,0 +1,68 @@
+"""Compile the FMU sources with the system C compiler and pack the archive."""
+
+from __future__ import annotations
+
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+from floatsys.errors import FMUError
+
+#: flags the FMU is built with; -fvisibility=hidden keeps every symbol but the FMI entry points
+#: private, so two FMUs loaded into one process cannot clash
+CFLAGS = ("-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=gnu99")
+
+
+def platform_dirs(fmi_version: str) -> tuple[str, str]:
+    """The ``binaries/<platform>`` folder name and the shared-library suffix of this machine."""
+    system, machine = platform.system(), platform.machine().lower()
+    arch = {"amd64": "x86_64", "arm64": "aarch64"}.get(machine, machine)
+    if system == "Linux":
+        return ("linux64" if fmi_version == "2.0" else f"{arch}-linux"), ".so"
+    if system == "Darwin":
+        return ("darwin64" if fmi_version == "2.0" else f"{arch}-darwin"), ".dylib"
+    raise FMUError(f"building FMUs on {system} is not supported (Linux and macOS are)")
+
+
+def compiler() -> list[str]:
+    """The C compiler command: $CC, else cc/gcc/clang on PATH."""
+    cc = os.environ.get("CC")
+    if cc:
+        return shlex.split(cc)
+    for name in ("cc", "gcc", "clang"):
+        if shutil.which(name):
+            return [name]
+    raise FMUError("no C compiler found: install gcc or clang, or set CC")
+
+
+def compile_library(sources: list[Path], include_dir: Path, output: Path) -> Path:
+    """Compile ``sources`` into the shared library ``output``.
+
+    Raises
+    ------
+    FMUError
+        With the compiler's messages when compilation fails.
+    """
+    output.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [*compiler(), *CFLAGS, f"-I{include_dir}", "-o", str(output),
+           *(str(s) for s in sources), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise FMUError(f"C compilation failed ({' '.join(cmd)}):\n{proc.stderr.strip()}")
+    return output
+
+
+def pack(root: Path, fmu_path: Path) -> Path:
+    """Zip the FMU tree ``root`` (modelDescription.xml, binaries/, sources/) into ``fmu_path``."""
+    fmu_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = fmu_path.with_name(fmu_path.name + ".tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        for f in sorted(root.rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(root).as_posix())
+    os.replace(tmp, fmu_path)
+    return fmu_path

@@ -1,0 +1,161 @@
+"""``export_fmu``: the system ODE as a native FMI 2.0 / 3.0 FMU (Co-Simulation + Model Exchange).
+
+Pipeline: layout of the variables (:mod:`.variables`) -> C code of the CasADi Functions and the
+model header (:mod:`.codegen`) -> the hand-written core, solver and FMI wrapper
+(``templates/``) -> compile (:mod:`.build`) -> modelDescription.xml (:mod:`.model_description`)
+-> zip. The archive carries its sources (``sources/``) so it can be rebuilt elsewhere.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import shutil
+import uuid
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import fmpy
+
+from floatsys import __version__
+from floatsys.errors import FMUError
+from floatsys.fmu import build, codegen, model_description
+from floatsys.fmu.variables import METHODS, build_layout
+
+TEMPLATES = ("fsys_core.h", "fsys_core.c")
+FMI_HEADERS = {
+    "2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+    "3.0": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
+}
+WRAPPER = {"2.0": "fmi2_wrapper.c", "3.0": "fmi3_wrapper.c"}
+_NAMESPACE = uuid.UUID("6f1c1a52-3d0e-4d8c-9a55-5a4c0f5e2b17")
+
+
+def _identifier(name: str) -> str:
+    ident = re.sub(r"\W", "_", name)
+    if not ident or ident[0].isdigit():
+        ident = "m_" + ident
+    return ident
+
+
+def _model_of(system: Any) -> Any:
+    """The state-space OdeModel of a System (or the object itself when it already is one)."""
+    if hasattr(system, "model"):
+        return system.model("state_space")
+    if hasattr(system, "ode") and hasattr(system, "output"):
+        return system
+    raise FMUError(f"cannot export {type(system).__name__}: expected a floatsys System")
+
+
+def export_fmu(
+    system: Any,
+    path: str | Path,
+    *,
+    fmi_version: str = "2.0",
+    solver: str = "rosenbrock",
+    rtol: float = 1e-6,
+    atol: float = 1e-8,
+    rk4_step: float = 0.01,
+    model_identifier: str | None = None,
+    build_dir: str | Path | None = None,
+    stop_time: float = 100.0,
+    step_size: float = 0.1,
+) -> Path:
+    """Export ``system`` as a native FMU.
+
+    The FMU evaluates the C code CasADi generates from ``system.model("state_space")`` (the
+    same ``ode``/``output`` Functions :func:`floatsys.simulate` integrates), and integrates it
+    inside ``doStep`` with an embedded solver: adaptive RODAS4 (stiffly accurate Rosenbrock,
+    exact Jacobian, error control) or fixed-step RK4. Inputs are held over each communication
+    step. The archive offers Co-Simulation and Model Exchange and carries its sources.
+
+    Parameters
+    ----------
+    system
+        A :class:`floatsys.System`.
+    path
+        The ``.fmu`` file to write.
+    fmi_version
+        "2.0" (default; what most tools import) or "3.0".
+    solver
+        Default of the FMU parameter ``solver.method``: "rosenbrock" (adaptive, default) or
+        "rk4" (fixed step ``rk4_step``).
+    rtol, atol
+        Default tolerances of the adaptive solver (FMU parameters ``solver.rtol`` and
+        ``solver.atol``; atol is in units of each state's nominal value).
+    rk4_step
+        Default longest RK4 step, s (FMU parameter ``solver.rk4_step``).
+    model_identifier
+        C identifier of the FMU (file names of the binary); default: from ``system.name``.
+    build_dir
+        Where the sources and binary are built; default ``fmu_build/<identifier>-fmi<N>`` in
+        the current directory.
+    stop_time, step_size
+        The ``DefaultExperiment`` of the modelDescription, s.
+
+    Returns
+    -------
+    Path
+        The FMU written.
+
+    Raises
+    ------
+    FMUError
+        Unknown FMI version or solver, a model the FMU cannot represent, or a compiler failure.
+    """
+    if fmi_version not in WRAPPER:
+        raise FMUError(f"fmi_version {fmi_version!r}: use '2.0' or '3.0'")
+    if solver not in METHODS:
+        raise FMUError(f"solver {solver!r}: use one of {sorted(METHODS)}")
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if not 0.0 < value < 1.0:
+            raise FMUError(f"{name} = {value} must lie in (0, 1)")
+    if not rk4_step > 0.0:
+        raise FMUError(f"rk4_step = {rk4_step} must be positive")
+    model = _model_of(system)
+    name = str(getattr(system, "name", None) or "floatsys_model")
+    ident = model_identifier or _identifier(name)
+    if not re.fullmatch(r"[A-Za-z_]\w*", ident):
+        raise FMUError(f"model_identifier {ident!r} is not a C identifier")
+    tag = "fmi2" if fmi_version == "2.0" else "fmi3"
+    root = Path(build_dir) if build_dir is not None else Path("fmu_build") / f"{ident}-{tag}"
+    if root.exists():
+        shutil.rmtree(root)
+    src = root / "sources"
+    layout = build_layout(model, rtol=rtol, atol=atol, rk4_step=rk4_step, method=solver)
+
+    generated = codegen.generate_casadi(model, src)
+    digest = hashlib.sha256(generated[0].read_bytes())
+    digest.update(repr([(v.name, v.vr, v.start) for v in layout.variables]).encode())
+    digest.update(f"{__version__} {fmi_version}".encode())
+    guid = "{" + str(uuid.uuid5(_NAMESPACE, digest.hexdigest())) + "}"
+    (src / "fsys_model.h").write_text(
+        codegen.model_header(layout, guid=guid, model_identifier=ident)
+    )
+    templates = resources.files("floatsys.fmu") / "templates"
+    for fname in (*TEMPLATES, WRAPPER[fmi_version]):
+        (src / fname).write_text((templates / fname).read_text())
+    fmpy_c = Path(fmpy.__file__).parent / "c-code"
+    for fname in FMI_HEADERS[fmi_version]:
+        shutil.copy(fmpy_c / fname, src / fname)
+    c_files = ["fsys_casadi.c", "fsys_core.c", WRAPPER[fmi_version]]
+
+    plat, suffix = build.platform_dirs(fmi_version)
+    build.compile_library([src / f for f in c_files], src,
+                          root / "binaries" / plat / f"{ident}{suffix}")
+    desc = model_description.Description(
+        model_name=name, model_identifier=ident, guid=guid,
+        description=f"floatsys model {name}: floating bodies in waves (one CasADi ODE)",
+        generation_tool=f"floatsys {__version__}", sources=c_files,
+        stop_time=stop_time, step_size=step_size, tolerance=rtol,
+    )
+    if fmi_version == "2.0":
+        xml = model_description.fmi2_model_description(layout, desc)
+    else:
+        xml = model_description.fmi3_model_description(layout, desc)
+        (src / "buildDescription.xml").write_text(
+            model_description.fmi3_build_description(ident, c_files)
+        )
+    (root / "modelDescription.xml").write_text(xml)
+    return build.pack(root, Path(path))

@@ -1,0 +1,521 @@
+/* floatsys FMU core: variables, life cycle and the embedded solvers (see fsys_core.h). */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#define FSYS_MODEL_DATA
+#include "fsys_core.h"
+
+static const char *mode_name[] = {"instantiated", "initialization mode", "step/event mode",
+                                  "continuous-time mode", "terminated", "error"};
+
+void fsys_log(fsys_core *c, int status, const char *category, const char *fmt, ...) {
+    char msg[512];
+    va_list ap;
+    if (c->log == NULL) return;
+    if (status < FSYS_WARNING && !c->debug_logging) return;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    /* the FMI logger treats the message as a printf format: never pass a bare '%' */
+    for (char *q = msg; *q; ++q)
+        if (*q == '%') *q = '#';
+    c->log(c->log_env, status, category, msg);
+}
+
+int fsys_fail(fsys_core *c, const char *fmt, ...) {
+    char msg[480];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    fsys_log(c, FSYS_ERROR, "logStatusError", "%s", msg);
+    return FSYS_ERROR;
+}
+
+int fsys_require_mode(fsys_core *c, const char *fn, unsigned int allowed_mask) {
+    if (allowed_mask & FSYS_MASK(c->d.mode)) return FSYS_OK;
+    return fsys_fail(c, "%s: not allowed in %s", fn, mode_name[c->d.mode]);
+}
+
+void fsys_defaults(fsys_core *c) {
+    int is_me = c->d.is_me;
+    memset(&c->d, 0, sizeof c->d);
+    c->d.magic = FSYS_STATE_MAGIC;
+    c->d.is_me = is_me;
+    memcpy(c->d.p, fsys_p_start, sizeof c->d.p);
+    memcpy(c->d.x_start, fsys_x_start, sizeof c->d.x_start);
+    memcpy(c->d.x, fsys_x_start, sizeof c->d.x);
+    memcpy(c->d.u, fsys_u_start, sizeof c->d.u);
+    c->d.rtol = FSYS_RTOL_DEFAULT;
+    c->d.atol = FSYS_ATOL_DEFAULT;
+    c->d.rk4_step = FSYS_RK4_STEP_DEFAULT;
+    c->d.method = FSYS_METHOD_DEFAULT;
+    c->d.mode = FSYS_INSTANTIATED;
+    c->y_valid = 0;
+}
+
+void fsys_init(fsys_core *c, fsys_log_fn log, void *env, int is_me) {
+    memset(c, 0, sizeof *c);
+    c->log = log;
+    c->log_env = env;
+    c->d.is_me = is_me;
+    fsys_defaults(c);
+}
+
+/* ---------------------------------------------------------------- CasADi calls */
+
+static int call_ode(fsys_core *c, double t, const double *x, double *dx) {
+    c->arg[0] = &t;
+    c->arg[1] = x;
+    c->arg[2] = c->d.u;
+    c->arg[3] = c->d.p;
+    c->res[0] = dx;
+    c->d.stats[2] += 1;
+    return fsys_ode(c->arg, c->res, c->iw, c->w, 0);
+}
+
+static int call_jac(fsys_core *c, double t, const double *x) {
+    c->arg[0] = &t;
+    c->arg[1] = x;
+    c->arg[2] = c->d.u;
+    c->arg[3] = c->d.p;
+    c->res[0] = c->J;
+    c->res[1] = c->ft;
+    c->d.stats[3] += 1;
+    return fsys_jac(c->arg, c->res, c->iw, c->w, 0);
+}
+
+static int update_outputs(fsys_core *c) {
+    if (c->y_valid) return FSYS_OK;
+    c->arg[0] = &c->d.t;
+    c->arg[1] = c->d.x;
+    c->arg[2] = c->d.u;
+    c->arg[3] = c->d.p;
+    c->res[0] = c->y;
+    if (fsys_output(c->arg, c->res, c->iw, c->w, 0) != 0)
+        return fsys_fail(c, "output evaluation failed at t = %g", c->d.t);
+    c->y_valid = 1;
+    return FSYS_OK;
+}
+
+static int all_finite(const double *v, int n) {
+    for (int i = 0; i < n; ++i)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+/* ---------------------------------------------------------------- variables */
+
+static int settable_parameter(fsys_core *c, const char *what, int tunable) {
+    unsigned int m = FSYS_MASK(FSYS_INSTANTIATED) | FSYS_MASK(FSYS_INITIALIZATION);
+    if (tunable) m |= FSYS_MASK(FSYS_STEP);
+    return fsys_require_mode(c, what, m);
+}
+
+int fsys_set_real(fsys_core *c, unsigned int vr, double v) {
+    if (c->d.mode == FSYS_FAILED || c->d.mode == FSYS_TERMINATED)
+        return fsys_require_mode(c, "setReal", 0);
+    if (!isfinite(v)) return fsys_fail(c, "setReal: value reference %u: value is not finite", vr);
+    if (vr >= FSYS_VR_P && vr < FSYS_VR_P + FSYS_NP) {
+        unsigned int i = vr - FSYS_VR_P;
+        if (settable_parameter(c, fsys_p_name[i], 1) != FSYS_OK) return FSYS_ERROR;
+        if (v < fsys_p_min[i] || v > fsys_p_max[i])
+            return fsys_fail(c, "%s = %g is outside its range [%g, %g]", fsys_p_name[i], v,
+                             fsys_p_min[i], fsys_p_max[i]);
+        c->d.p[i] = v;
+    } else if (vr >= FSYS_VR_XSTART && vr < FSYS_VR_XSTART + FSYS_NX) {
+        unsigned int i = vr - FSYS_VR_XSTART;
+        if (settable_parameter(c, fsys_x_name[i], 0) != FSYS_OK) return FSYS_ERROR;
+        c->d.x_start[i] = v;
+        c->d.x[i] = v;
+    } else if (vr == FSYS_VR_RTOL || vr == FSYS_VR_ATOL) {
+        if (settable_parameter(c, "solver tolerance", 1) != FSYS_OK) return FSYS_ERROR;
+        if (!(v > 0.0 && v < 1.0))
+            return fsys_fail(c, "solver.%s = %g must lie in (0, 1)",
+                             vr == FSYS_VR_RTOL ? "rtol" : "atol", v);
+        if (vr == FSYS_VR_RTOL) c->d.rtol = v; else c->d.atol = v;
+    } else if (vr == FSYS_VR_RK4_STEP) {
+        if (settable_parameter(c, "solver.rk4_step", 1) != FSYS_OK) return FSYS_ERROR;
+        if (!(v > 0.0)) return fsys_fail(c, "solver.rk4_step = %g must be positive", v);
+        c->d.rk4_step = v;
+    } else if (vr >= FSYS_VR_U && vr < FSYS_VR_U + FSYS_NU) {
+        c->d.u[vr - FSYS_VR_U] = v;
+    } else if (vr < FSYS_VR_END && vr != FSYS_VR_METHOD) {
+        return fsys_fail(c, "setReal: value reference %u is not an input or parameter", vr);
+    } else {
+        return fsys_fail(c, "setReal: unknown value reference %u", vr);
+    }
+    c->y_valid = 0;
+    return FSYS_OK;
+}
+
+int fsys_get_real(fsys_core *c, unsigned int vr, double *v) {
+    if (vr == FSYS_VR_TIME) {
+        *v = c->d.t;
+    } else if (vr >= FSYS_VR_P && vr < FSYS_VR_P + FSYS_NP) {
+        *v = c->d.p[vr - FSYS_VR_P];
+    } else if (vr >= FSYS_VR_XSTART && vr < FSYS_VR_XSTART + FSYS_NX) {
+        *v = c->d.x_start[vr - FSYS_VR_XSTART];
+    } else if (vr == FSYS_VR_RTOL) {
+        *v = c->d.rtol;
+    } else if (vr == FSYS_VR_ATOL) {
+        *v = c->d.atol;
+    } else if (vr == FSYS_VR_RK4_STEP) {
+        *v = c->d.rk4_step;
+    } else if (vr >= FSYS_VR_U && vr < FSYS_VR_U + FSYS_NU) {
+        *v = c->d.u[vr - FSYS_VR_U];
+    } else if (vr >= FSYS_VR_Y && vr < FSYS_VR_Y + FSYS_NY) {
+        if (update_outputs(c) != FSYS_OK) return FSYS_ERROR;
+        *v = c->y[vr - FSYS_VR_Y];
+    } else if (vr >= FSYS_VR_XLOCAL && vr < FSYS_VR_XLOCAL + FSYS_NXLOCAL) {
+        *v = c->d.x[fsys_xlocal_state[vr - FSYS_VR_XLOCAL]];
+    } else if (vr >= FSYS_VR_DER && vr < FSYS_VR_DER + FSYS_NX) {
+        if (call_ode(c, c->d.t, c->d.x, c->fx) != 0)
+            return fsys_fail(c, "ode evaluation failed at t = %g", c->d.t);
+        *v = c->fx[vr - FSYS_VR_DER];
+    } else {
+        return fsys_fail(c, "getReal: unknown value reference %u", vr);
+    }
+    return FSYS_OK;
+}
+
+int fsys_set_int(fsys_core *c, unsigned int vr, long long v) {
+    if (vr != FSYS_VR_METHOD) return fsys_fail(c, "setInteger: unknown value reference %u", vr);
+    if (settable_parameter(c, "solver.method", 0) != FSYS_OK) return FSYS_ERROR;
+    if (v != FSYS_METHOD_ROSENBROCK && v != FSYS_METHOD_RK4)
+        return fsys_fail(c, "solver.method = %lld: use 0 (adaptive Rosenbrock) or 1 (RK4)", v);
+    c->d.method = (int)v;
+    return FSYS_OK;
+}
+
+int fsys_get_int(fsys_core *c, unsigned int vr, long long *v) {
+    if (vr != FSYS_VR_METHOD) return fsys_fail(c, "getInteger: unknown value reference %u", vr);
+    *v = c->d.method;
+    return FSYS_OK;
+}
+
+/* ---------------------------------------------------------------- life cycle */
+
+int fsys_enter_initialization(fsys_core *c, double start_time, int tolerance_defined,
+                              double tolerance) {
+    if (fsys_require_mode(c, "enterInitializationMode", FSYS_MASK(FSYS_INSTANTIATED)) != FSYS_OK)
+        return FSYS_ERROR;
+    if (!isfinite(start_time)) return fsys_fail(c, "start time is not finite");
+    /* a tolerance from the importer tightens (never loosens) the FMU's own */
+    if (tolerance_defined && tolerance > 0.0 && tolerance < c->d.rtol) c->d.rtol = tolerance;
+    c->d.t = start_time;
+    memcpy(c->d.x, c->d.x_start, sizeof c->d.x);
+    c->d.mode = FSYS_INITIALIZATION;
+    c->y_valid = 0;
+    return FSYS_OK;
+}
+
+int fsys_exit_initialization(fsys_core *c) {
+    if (fsys_require_mode(c, "exitInitializationMode", FSYS_MASK(FSYS_INITIALIZATION)) != FSYS_OK)
+        return FSYS_ERROR;
+    memcpy(c->d.x, c->d.x_start, sizeof c->d.x);
+    /* a parameter set that makes the right-hand side non-finite (e.g. a zero wave period) is
+     * caught here rather than deep inside the first step */
+    if (call_ode(c, c->d.t, c->d.x, c->fx) != 0 || !all_finite(c->fx, FSYS_NX)) {
+        c->d.mode = FSYS_FAILED;
+        return fsys_fail(c, "the model right-hand side is not finite at t = %g with the given "
+                            "parameters and initial state", c->d.t);
+    }
+    c->d.h = 0.0;
+    c->d.mode = FSYS_STEP;
+    c->y_valid = 0;
+    return FSYS_OK;
+}
+
+int fsys_terminate(fsys_core *c) {
+    if (fsys_require_mode(c, "terminate",
+                          FSYS_MASK(FSYS_STEP) | FSYS_MASK(FSYS_CONTINUOUS)) != FSYS_OK)
+        return FSYS_ERROR;
+    fsys_log(c, FSYS_OK, "logSolver",
+             "terminated at t = %g: %.0f accepted steps, %.0f rejected, %.0f ode evaluations, "
+             "%.0f jacobians", c->d.t, c->d.stats[0], c->d.stats[1], c->d.stats[2], c->d.stats[3]);
+    c->d.mode = FSYS_TERMINATED;
+    return FSYS_OK;
+}
+
+int fsys_reset(fsys_core *c) {
+    fsys_defaults(c);
+    return FSYS_OK;
+}
+
+/* ---------------------------------------------------------------- linear algebra */
+
+/* LU with partial pivoting of the row-major n x n matrix a, in place. Returns 0 or 1 (singular). */
+static int lu_factor(double *a, int *piv, int n) {
+    for (int k = 0; k < n; ++k) {
+        int p = k;
+        double big = fabs(a[k * n + k]);
+        for (int i = k + 1; i < n; ++i)
+            if (fabs(a[i * n + k]) > big) { big = fabs(a[i * n + k]); p = i; }
+        piv[k] = p;
+        if (big == 0.0 || !isfinite(big)) return 1;
+        if (p != k)
+            for (int j = 0; j < n; ++j) {
+                double tmp = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = tmp;
+            }
+        for (int i = k + 1; i < n; ++i) {
+            double l = a[i * n + k] / a[k * n + k];
+            a[i * n + k] = l;
+            for (int j = k + 1; j < n; ++j) a[i * n + j] -= l * a[k * n + j];
+        }
+    }
+    return 0;
+}
+
+static void lu_solve(const double *a, const int *piv, double *b, int n) {
+    for (int k = 0; k < n; ++k) {
+        if (piv[k] != k) { double tmp = b[k]; b[k] = b[piv[k]]; b[piv[k]] = tmp; }
+        for (int i = k + 1; i < n; ++i) b[i] -= a[i * n + k] * b[k];
+    }
+    for (int i = n - 1; i >= 0; --i) {
+        double s = b[i];
+        for (int j = i + 1; j < n; ++j) s -= a[i * n + j] * b[j];
+        b[i] = s / a[i * n + i];
+    }
+}
+
+/* ---------------------------------------------------------------- solvers */
+
+/* RODAS4 (Hairer & Wanner 1996): 6 stages, order 4, embedded order 3, stiffly accurate,
+ * L-stable. Coefficients in the transformed form (K_i = stage increments):
+ *   (I/(h g) - J) K_i = f(t + alpha_i h, x + sum_j A_ij K_j) + sum_j C_ij/h K_j + h gamma_i f_t */
+#define RS 6
+static const double ros_g = 0.25;
+static const double ros_alpha[RS] = {0.0, 0.386, 0.210, 0.630, 1.0, 1.0};
+static const double ros_gamma[RS] = {0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0};
+static const double ros_A[15] = {
+    0.1544000000000000e+01, 0.9466785280815826, 0.2557011698983284, 0.3314825187068521e+01,
+    0.2896124015972201e+01, 0.9986419139977817, 0.1221224509226641e+01, 0.6019134481288629e+01,
+    0.1253708332932087e+02, -0.6878860361058950, 0.1221224509226641e+01, 0.6019134481288629e+01,
+    0.1253708332932087e+02, -0.6878860361058950, 1.0};
+static const double ros_C[15] = {
+    -0.5668800000000000e+01, -0.2430093356833875e+01, -0.2063599157091915, -0.1073529058151375,
+    -0.9594562251023355e+01, -0.2047028614809616e+02, 0.7496443313967647e+01,
+    -0.1024680431464352e+02, -0.3399990352819905e+02, 0.1170890893206160e+02,
+    0.8083246795921522e+01, -0.7981132988064893e+01, -0.3152159432874371e+02,
+    0.1631930543123136e+02, -0.6058818238834054e+01};
+static const double ros_M[RS] = {0.1221224509226641e+01, 0.6019134481288629e+01,
+                                 0.1253708332932087e+02, -0.6878860361058950, 1.0, 1.0};
+/* error estimate = last stage (E = [0 0 0 0 0 1]); local order of the estimator */
+static const double ros_elo = 4.0;
+
+#define FAC_MIN 0.2
+#define FAC_MAX 6.0
+#define FAC_SAFE 0.9
+#define FAC_REJ 0.1
+#define MAX_STEPS_PER_CALL 1000000L
+
+static double error_norm(fsys_core *c, const double *x, const double *xn, const double *err) {
+    double s = 0.0;
+    for (int i = 0; i < FSYS_NX; ++i) {
+        double sc = c->d.atol * fsys_x_nominal[i] + c->d.rtol * fmax(fabs(x[i]), fabs(xn[i]));
+        double e = err[i] / sc;
+        s += e * e;
+    }
+    s = sqrt(s / (FSYS_NX > 0 ? FSYS_NX : 1));
+    return isfinite(s) ? fmax(s, 1e-10) : INFINITY;
+}
+
+static double initial_step(fsys_core *c, double span) {
+    double d0 = 0.0, d1 = 0.0;
+    for (int i = 0; i < FSYS_NX; ++i) {
+        double sc = c->d.atol * fsys_x_nominal[i] + c->d.rtol * fabs(c->d.x[i]);
+        d0 += (c->d.x[i] / sc) * (c->d.x[i] / sc);
+        d1 += (c->fx[i] / sc) * (c->fx[i] / sc);
+    }
+    double h = (d0 < 1e-10 || d1 < 1e-10) ? 1e-6 : 0.01 * sqrt(d0 / d1);
+    return fmin(h, span);
+}
+
+/* Integrate from c->d.t to t_end with inputs held; adaptive RODAS4. */
+static int rosenbrock(fsys_core *c, double t_end) {
+    const int n = FSYS_NX;
+    double *x = c->d.x;
+    long steps = 0;
+    if (n == 0) { c->d.t = t_end; return FSYS_OK; }
+    if (call_ode(c, c->d.t, x, c->fx) != 0 || !all_finite(c->fx, n))
+        return fsys_fail(c, "ode right-hand side not finite at t = %g", c->d.t);
+    double h = c->d.h > 0.0 ? c->d.h : initial_step(c, t_end - c->d.t);
+    int reject_last = 0, reject_more = 0;
+    while (c->d.t < t_end) {
+        double t = c->d.t, remaining = t_end - t;
+        if (++steps > MAX_STEPS_PER_CALL)
+            return fsys_fail(c, "more than %ld internal steps in one call at t = %g", MAX_STEPS_PER_CALL, t);
+        double h_wanted = h;
+        int last = 0;
+        if (h >= remaining * (1.0 - 1e-12)) { h = remaining; last = 1; }
+        if (steps > 1 && (call_ode(c, t, x, c->fx) != 0 || !all_finite(c->fx, n)))
+            return fsys_fail(c, "ode right-hand side not finite at t = %g", t);
+        if (call_jac(c, t, x) != 0 || !all_finite(c->J, n * n) || !all_finite(c->ft, n))
+            return fsys_fail(c, "jacobian not finite at t = %g", t);
+        for (;;) { /* until the step is accepted */
+            if (!(h > 16.0 * 2.220446049250313e-16 * fmax(fabs(t), 1.0)))
+                return fsys_fail(c, "step size underflow at t = %.17g (h = %g): the model is too "
+                                    "stiff or not smooth for rtol = %g, atol = %g", t, h,
+                                 c->d.rtol, c->d.atol);
+            double hg = 1.0 / (h * ros_g);
+            for (int i = 0; i < n; ++i)
+                for (int j = 0; j < n; ++j)
+                    c->G[i * n + j] = (i == j ? hg : 0.0) - c->J[i + j * n]; /* J is column-major */
+            if (lu_factor(c->G, c->piv, n)) { h *= 0.5; reject_last = 1; continue; }
+            int ok = 1;
+            for (int s = 0; s < RS && ok; ++s) {
+                int base = s * (s - 1) / 2;
+                double *k = c->K[s];
+                if (s == 0) {
+                    memcpy(k, c->fx, sizeof(double) * n);
+                } else {
+                    memcpy(c->xs, x, sizeof(double) * n);
+                    for (int j = 0; j < s; ++j)
+                        for (int i = 0; i < n; ++i) c->xs[i] += ros_A[base + j] * c->K[j][i];
+                    if (call_ode(c, t + ros_alpha[s] * h, c->xs, k) != 0 || !all_finite(k, n)) {
+                        ok = 0;
+                        break;
+                    }
+                    for (int j = 0; j < s; ++j)
+                        for (int i = 0; i < n; ++i) k[i] += ros_C[base + j] / h * c->K[j][i];
+                }
+                if (ros_gamma[s] != 0.0)
+                    for (int i = 0; i < n; ++i) k[i] += h * ros_gamma[s] * c->ft[i];
+                lu_solve(c->G, c->piv, k, n);
+            }
+            double err = INFINITY;
+            if (ok) {
+                for (int i = 0; i < n; ++i) {
+                    double v = x[i];
+                    for (int s = 0; s < RS; ++s) v += ros_M[s] * c->K[s][i];
+                    c->xn[i] = v;
+                }
+                err = error_norm(c, x, c->xn, c->K[RS - 1]);
+            }
+            double fac = isfinite(err) ? fmin(FAC_MAX, fmax(FAC_MIN, FAC_SAFE / pow(err, 1.0 / ros_elo)))
+                                       : FAC_REJ;
+            double h_new = h * fac;
+            if (err <= 1.0) {
+                memcpy(x, c->xn, sizeof(double) * n);
+                c->d.t = last ? t_end : t + h;
+                c->d.stats[0] += 1;
+                if (reject_last) h_new = fmin(h_new, h);
+                /* a step shortened to land on t_end says nothing against the longer step */
+                if (last && h < h_wanted) h_new = fmax(h_new, h_wanted);
+                reject_last = reject_more = 0;
+                h = h_new;
+                break;
+            }
+            c->d.stats[1] += 1;
+            if (reject_more) h_new = h * FAC_REJ;
+            reject_more = reject_last;
+            reject_last = 1;
+            last = 0;
+            h_wanted = 0.0;
+            h = h_new;
+        }
+    }
+    c->d.h = h;
+    return FSYS_OK;
+}
+
+/* classical fixed-step RK4; the interval is cut into equal steps no longer than rk4_step */
+static int rk4(fsys_core *c, double t_end) {
+    const int n = FSYS_NX;
+    double t0 = c->d.t, span = t_end - t0;
+    long m = (long)ceil(span / c->d.rk4_step - 1e-9);
+    if (m < 1) m = 1;
+    double h = span / (double)m;
+    double *x = c->d.x;
+    for (long s = 0; s < m; ++s) {
+        double t = t0 + s * h;
+        double *k1 = c->K[0], *k2 = c->K[1], *k3 = c->K[2], *k4 = c->K[3];
+        int bad = call_ode(c, t, x, k1);
+        for (int i = 0; i < n; ++i) c->xs[i] = x[i] + 0.5 * h * k1[i];
+        bad |= call_ode(c, t + 0.5 * h, c->xs, k2);
+        for (int i = 0; i < n; ++i) c->xs[i] = x[i] + 0.5 * h * k2[i];
+        bad |= call_ode(c, t + 0.5 * h, c->xs, k3);
+        for (int i = 0; i < n; ++i) c->xs[i] = x[i] + h * k3[i];
+        bad |= call_ode(c, t + h, c->xs, k4);
+        for (int i = 0; i < n; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        c->d.stats[0] += 1;
+        if (bad || !all_finite(x, n))
+            return fsys_fail(c, "RK4 step at t = %g gave a non-finite state: reduce solver.rk4_step "
+                                "(%g s) or use the adaptive solver", t, c->d.rk4_step);
+    }
+    c->d.t = t_end;
+    return FSYS_OK;
+}
+
+int fsys_do_step(fsys_core *c, double current_time, double step) {
+    if (fsys_require_mode(c, "doStep", FSYS_MASK(FSYS_STEP)) != FSYS_OK) return FSYS_ERROR;
+    if (c->d.is_me) return fsys_fail(c, "doStep: instance was created for Model Exchange");
+    if (!(step > 0.0) || !isfinite(step))
+        return fsys_fail(c, "doStep: communication step size %g must be positive and finite", step);
+    if (!isfinite(current_time) ||
+        fabs(current_time - c->d.t) > 1e-9 * fmax(1.0, fabs(c->d.t)) + 1e-12)
+        return fsys_fail(c, "doStep: communication point %.17g differs from the FMU time %.17g",
+                         current_time, c->d.t);
+    if (!all_finite(c->d.u, FSYS_NU)) return fsys_fail(c, "doStep: an input is not finite");
+    double t_end = current_time + step;
+    int status = c->d.method == FSYS_METHOD_RK4 ? rk4(c, t_end) : rosenbrock(c, t_end);
+    c->y_valid = 0;
+    if (status != FSYS_OK) {
+        c->d.mode = FSYS_FAILED;
+        return status;
+    }
+    c->d.t = t_end;
+    return FSYS_OK;
+}
+
+/* ---------------------------------------------------------------- Model Exchange */
+
+int fsys_set_time(fsys_core *c, double t) {
+    if (fsys_require_mode(c, "setTime", FSYS_MASK(FSYS_STEP) | FSYS_MASK(FSYS_CONTINUOUS) |
+                                             FSYS_MASK(FSYS_INITIALIZATION)) != FSYS_OK)
+        return FSYS_ERROR;
+    if (!isfinite(t)) return fsys_fail(c, "setTime: time is not finite");
+    c->d.t = t;
+    c->y_valid = 0;
+    return FSYS_OK;
+}
+
+int fsys_set_states(fsys_core *c, const double *x, size_t nx) {
+    if (fsys_require_mode(c, "setContinuousStates",
+                          FSYS_MASK(FSYS_STEP) | FSYS_MASK(FSYS_CONTINUOUS)) != FSYS_OK)
+        return FSYS_ERROR;
+    if (nx != FSYS_NX) return fsys_fail(c, "setContinuousStates: nx = %zu, expected %d", nx, FSYS_NX);
+    if (!all_finite(x, (int)nx)) return fsys_fail(c, "setContinuousStates: a state is not finite");
+    memcpy(c->d.x, x, sizeof(double) * nx);
+    c->y_valid = 0;
+    return FSYS_OK;
+}
+
+int fsys_get_states(fsys_core *c, double *x, size_t nx) {
+    if (nx != FSYS_NX) return fsys_fail(c, "getContinuousStates: nx = %zu, expected %d", nx, FSYS_NX);
+    memcpy(x, c->d.x, sizeof(double) * nx);
+    return FSYS_OK;
+}
+
+int fsys_get_derivatives(fsys_core *c, double *dx, size_t nx) {
+    if (nx != FSYS_NX) return fsys_fail(c, "getDerivatives: nx = %zu, expected %d", nx, FSYS_NX);
+    if (nx == 0) return FSYS_OK;
+    if (call_ode(c, c->d.t, c->d.x, dx) != 0 || !all_finite(dx, (int)nx))
+        return fsys_fail(c, "ode right-hand side not finite at t = %g", c->d.t);
+    return FSYS_OK;
+}
+
+int fsys_get_nominals(fsys_core *c, double *nominal, size_t nx) {
+    if (nx != FSYS_NX) return fsys_fail(c, "getNominals: nx = %zu, expected %d", nx, FSYS_NX);
+    memcpy(nominal, fsys_x_nominal, sizeof(double) * nx);
+    return FSYS_OK;
+}
+
+int fsys_state_check(fsys_core *c, const fsys_data *s) {
+    if (s->magic != FSYS_STATE_MAGIC || s->is_me != c->d.is_me)
+        return fsys_fail(c, "FMU state was not made by this FMU or this kind of instance");
+    return FSYS_OK;
+}
