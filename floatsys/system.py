@@ -296,8 +296,10 @@ class System:
     coupling
         Keep body-to-body hydrodynamic coupling (A_inf off-diagonal blocks, radiation and
         hydrostatic coupling); ``False`` drops it (WEC-Sim's default).
-    excitation_horizon, excitation_dt
-        Time grid (s) of the precomputed force for ``excitation="irf"``.
+    excitation_horizon, excitation_dt, excitation_irf_window
+        For ``excitation="irf"``: the force is precomputed on ``[0, excitation_horizon]``
+        (held at its last value beyond) with step ``min(excitation_dt, pi / (4 w_max))``, from
+        the kernel on ``[-window, window]`` (s).
     name
         System name.
     """
@@ -308,7 +310,8 @@ class System:
                  g: float | None = None, rho_air: float = 1.225, wind_speed: float = 0.0,
                  wind_direction: float = 0.0, excitation: str = "superposition",
                  coupling: bool = True, excitation_horizon: float = 3600.0,
-                 excitation_dt: float = 0.05, name: str = "system") -> None:
+                 excitation_dt: float = 0.05, excitation_irf_window: float = 60.0,
+                 name: str = "system") -> None:
         self.name = str(name)
         self.bodies: list[Body] = list(bodies)
         if not self.bodies:
@@ -349,6 +352,11 @@ class System:
         self.wind_direction = float(wind_direction)
         self.excitation_horizon = float(excitation_horizon)
         self.excitation_dt = float(excitation_dt)
+        self.excitation_irf_window = float(excitation_irf_window)
+        for key in ("excitation_horizon", "excitation_dt", "excitation_irf_window"):
+            value = getattr(self, key)
+            if not math.isfinite(value) or value <= 0:
+                raise ModelError(f"must be positive, got {value!r}", owner=self.name, field=key)
         self.hydro = self._link_hydro(hydro)
         self.rho, self.g = self._densities(rho, g)
         self._radiation_fit_given = radiation_fit
@@ -789,28 +797,40 @@ class System:
                              owner=self.name, field="wave")
 
     def _excitation_irf(self, t: Any, labels: list[str]) -> Any:
+        from scipy.signal import fftconvolve
+
         from floatsys.hydro.irf import excitation_irf
 
-        kernel = excitation_irf(self.hydro)
-        tk = kernel[kernel.dims[0]].values
-        beta = self.wave.components().direction
-        if beta.size and np.ptp(beta) > 1e-9:
+        beta = np.asarray(self.wave.components().direction, dtype=float)
+        if beta.size == 0:
+            return ca.SX.zeros(len(labels))
+        if np.ptp(np.angle(np.exp(1j * beta))) > 1e-9:
             raise ModelError("excitation='irf' needs a long-crested wave (one direction)",
                              owner=self.name, field="excitation")
-        heading = float(beta[0]) if beta.size else 0.0
-        kd = kernel.sel(wave_direction=heading, method="nearest")
-        kd = kd.sel(influenced_dof=labels).values  # (n_tau, n_dof)
-        dtau = float(np.median(np.diff(tk)))
-        grid = np.arange(0.0, self.excitation_horizon + self.excitation_dt, self.excitation_dt)
-        # F(t) = int K(tau) eta(t - tau) dtau; eta = 0 before t = 0 (the ramp starts there)
-        force = np.zeros((grid.size, len(labels)))
-        weights = np.full(tk.size, dtau)
-        weights[[0, -1]] *= 0.5
-        for n, tn in enumerate(grid):
-            eta = self.wave.elevation(tn - tk) * (tn - tk >= 0)
-            force[n] = (weights * eta) @ kd
+        b_grid = self.hydro["wave_direction"].values
+        diff = np.abs(np.angle(np.exp(1j * (b_grid - beta[0]))))
+        if diff.min() > 1e-6:
+            raise ModelError(f"excitation='irf' needs the wave heading "
+                             f"{np.degrees(beta[0]):.4g} deg in the hydro data (it has "
+                             f"{np.degrees(b_grid).round(3).tolist()} deg)", owner=self.name,
+                             field="excitation")
+        w_max = float(self.hydro["omega"].values[-1])
+        dt = min(self.excitation_dt, math.pi / (4.0 * w_max))
+        n_k = math.ceil(self.excitation_irf_window / dt)
+        tau = dt * np.arange(-n_k, n_k + 1)
+        sub = self.hydro.isel(wave_direction=[int(np.argmin(diff))]).sel(influenced_dof=labels)
+        kernel = excitation_irf(sub, tau).values[:, 0, :]  # (n_tau, n_dof)
+        grid = dt * np.arange(math.ceil(self.excitation_horizon / dt) + 1)
+        # elevation on [-window, horizon + window]; zero before t = 0 (the reference pads zeros)
+        t_eta = dt * np.arange(-n_k, grid.size + n_k)
+        eta = np.where(t_eta >= 0.0, self.wave.elevation(t_eta), 0.0)
+        # F(t_n) = sum_k K(tau_k) eta(t_n - tau_k) dt  (rectangle rule on the uniform grid)
+        force = np.stack([fftconvolve(eta, kernel[:, j], mode="valid") * dt
+                          for j in range(len(labels))], axis=1)
+        force = force[: grid.size]
         interp = ca.interpolant(f"{self.name}_excitation_irf", "linear", [grid],
                                 force.ravel(order="C"))
+        self._excitation_irf_table = (grid, force)
         return ca.reshape(interp(ca.fmin(ca.fmax(t, 0.0), grid[-1])), len(labels), 1)
 
     def _connections(self, bld: _Build) -> None:
