@@ -25,6 +25,7 @@ _EXPORTS: dict[str, str] = {
     "RegularWave": "floatsys.waves",
     "IrregularWave": "floatsys.waves",
     "ElevationSeries": "floatsys.waves",
+    "NoWave": "floatsys.waves",
     "Body": "floatsys.bodies",
     "Tether": "floatsys.connections",
     "LinearPTO": "floatsys.connections",
