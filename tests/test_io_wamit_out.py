@@ -303,3 +303,24 @@ def test_no_warning_for_clean_file_with_limits(sphere):
     with warnings.catch_warnings():
         warnings.filterwarnings("error", message=".*no infinite-frequency limit.*")
         read_wamit_out(shared_file(OES_SPHERE_OUT), rho=1000.0)
+
+
+def test_length_scale_exponents(tmp_path, hemi_lines):
+    # ULEN = 2 instead of 1: A, B scale as L^3 / L^4 / L^5 by DOF kinds, X as L^2 (forces) and
+    # L^3 (moments), C as L^2 (3,3), L^3 (3,5), L^4 (rotation pairs) — WAMIT manual ch. 4.
+    ref = _read(_write(tmp_path, hemi_lines, "l1.out"))
+    k = _line_of(hemi_lines, "Length scale:")
+    lines = list(hemi_lines)
+    lines[k] = lines[k].replace("Length scale:        1.00000", "Length scale:        2.00000")
+    ds = _read(_write(tmp_path, lines, "l2.out"))
+    assert ds.attrs["ulen"] == 2.0
+    for var in ("added_mass", "radiation_damping"):
+        r = ds[var].values / np.where(ref[var].values == 0, np.nan, ref[var].values)
+        assert np.nanmax(np.abs(r[:, 0, 0] - 8)) < 1e-12  # surge-surge
+        assert np.nanmax(np.abs(r[:, 0, 4] - 16)) < 1e-12  # surge-pitch
+        assert np.nanmax(np.abs(r[:, 4, 4] - 32)) < 1e-12  # pitch-pitch
+    dofs = [0, 2, 4]  # surge, heave, pitch (sway and roll are zero for this body)
+    x = ds["excitation_force"].values[..., dofs] / ref["excitation_force"].values[..., dofs]
+    assert np.allclose(x[..., :2], 4) and np.allclose(x[..., 2], 8)
+    c, c_ref = ds["hydrostatic_stiffness"].values, ref["hydrostatic_stiffness"].values
+    assert c[2, 2] == pytest.approx(4 * c_ref[2, 2]) and c[4, 4] == pytest.approx(16 * c_ref[4, 4])
