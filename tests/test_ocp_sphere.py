@@ -1,0 +1,140 @@
+"""OCP verification on a real System: the OES Task 10 sphere in heave (WAMIT .out, rho 1000,
+g 9.81 from the file, m = 261.8e3 kg), linear, regular waves, PTO damper to ground, radiation by
+the fitted state space.
+
+Truths are computed here from the hydro data at frequencies ON the data's omega grid (so no
+interpolation enters): b_opt = sqrt(B^2 + (w (m + A) - C / w)^2), P = 0.5 b |F / (Z + b)|^2,
+reactive limit |F|^2 / (8 B).
+
+Tolerance basis, two comparisons per case:
+- against the fit's OWN frequency response (B_fit = Re K(w), A_fit = A_inf + Im K(w) / w): only
+  the transcription and IPOPT errors remain: periodic Legendre collocation, d = 3, 20 intervals
+  per period, (w h)^6 = (pi / 10)^6 ~ 1e-3 before its small error constant (measured ~5e-8);
+  1e-5 is asserted;
+- against the hydro data themselves: the fit's impedance error adds; with fit tolerance
+  1 - R^2 <= 1e-5 (order 6) it is <= 0.14 % in B at these frequencies and the issue's 0.5 % is
+  asserted (measured <= 0.06 % in b_opt).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from floatsys.ocp import OptimalDamping, ReactiveControl, solve
+from tests.conftest import OES_SPHERE_OUT, shared_file
+
+MASS = 261.8e3
+AMPLITUDE = 1.0
+#: on the data's 0.05 rad/s grid, close to the OES Task 10 regular-wave periods (3 .. 10.5 s)
+OMEGAS = (0.6, 0.8, 1.05, 1.25, 1.6, 2.1)
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    import floatsys as fs
+
+    hydro = fs.read_hydro(shared_file(OES_SPHERE_OUT), rho=1000.0)
+    name = str(hydro["body"].values[0])
+    label = f"{name}.heave"
+    fit = fs.fit_radiation(hydro, dofs=[label], tolerance=1e-5, max_order=12)
+    return hydro, name, label, fit
+
+
+def _system(sphere, period: float):
+    from floatsys.bodies import Body
+    from floatsys.connections import LinearPTO
+    from floatsys.system import System
+    from floatsys.waves import RegularWave
+
+    hydro, name, _, fit = sphere
+    body = Body("sphere", mass=MASS, hydro_body=name, active_dofs=("heave",))
+    wave = RegularWave(AMPLITUDE, period, ramp_time=0.0, g=hydro.attrs["g"])
+    return System([body], hydro=hydro, radiation_fit=fit, wave=wave,
+                  ptos=[LinearPTO("pto", "sphere")], name="oes_sphere")
+
+
+def _truth(sphere, omega: float) -> dict[str, complex | float]:
+    hydro, _, label, fit = sphere
+    i = int(np.argmin(np.abs(hydro["omega"].values - omega)))
+    w = float(hydro["omega"].values[i])
+    h = hydro.isel(omega=i).sel(influenced_dof=label, radiating_dof=label)
+    c = float(h["hydrostatic_stiffness"])
+    a_inf = float(h["added_mass_inf"])
+    b_data, a_data = float(h["radiation_damping"]), float(h["added_mass"])
+    f = AMPLITUDE * complex(hydro["excitation_force"].isel(omega=i, wave_direction=0)
+                            .sel(influenced_dof=label))
+    k = complex(np.asarray(fit.frequency_response(np.array([w]))).ravel()[0])
+    b_fit, a_fit = k.real, a_inf + k.imag / w
+    z_data = b_data + 1j * (w * (MASS + a_data) - c / w)
+    z_fit = b_fit + 1j * (w * (MASS + a_fit) - c / w)
+    return {"w": w, "period": 2 * np.pi / w, "F": f, "z_data": z_data, "z_fit": z_fit,
+            "B_data": b_data, "B_fit": b_fit}
+
+
+def _power(z: complex, b: float, f: complex) -> float:
+    return 0.5 * b * abs(f / (z + b)) ** 2
+
+
+@pytest.mark.parametrize("omega", OMEGAS)
+def test_optimal_constant_damping_is_the_frequency_domain_optimum(sphere, omega: float) -> None:
+    tr = _truth(sphere, omega)
+    period = tr["period"]
+    res = solve(OptimalDamping(_system(sphere, period), damper="pto", window=(0.0, 2 * period)),
+                dt=period / 20)
+    b = res.attrs["optimal_damping"]
+    power = float(res["objective"])
+    # transcription accuracy: against the fit's own frequency response
+    assert b == pytest.approx(abs(tr["z_fit"]), rel=1e-5)
+    assert power == pytest.approx(_power(tr["z_fit"], abs(tr["z_fit"]), tr["F"]), rel=1e-5)
+    # the issue's physics check: against the hydro data (fit error included)
+    assert b == pytest.approx(abs(tr["z_data"]), rel=5e-3)
+    assert power == pytest.approx(_power(tr["z_data"], abs(tr["z_data"]), tr["F"]), rel=5e-3)
+    # the ODE's own PTO power output gives the same mean
+    assert res["pto_power"].sel(pto="pto").values[:-1].mean() == pytest.approx(power, rel=1e-6)
+
+
+@pytest.mark.parametrize("omega", (0.8, 1.25))
+def test_unconstrained_reactive_control_approaches_the_radiation_limit(sphere, omega):
+    tr = _truth(sphere, omega)
+    period = tr["period"]
+    res = solve(ReactiveControl(_system(sphere, period), window=(0.0, 2 * period)),
+                dt=period / 40)
+    power = float(res["objective"])
+    assert power == pytest.approx(abs(tr["F"]) ** 2 / (8 * tr["B_fit"]), rel=1e-5)
+    assert power == pytest.approx(abs(tr["F"]) ** 2 / (8 * tr["B_data"]), rel=5e-3)
+    # it beats the best passive damper
+    assert power > _power(tr["z_fit"], abs(tr["z_fit"]), tr["F"])
+
+
+def test_stroke_and_force_limits_hold_at_every_collocation_point(sphere) -> None:
+    tr = _truth(sphere, 0.8)
+    period = tr["period"]
+    system = _system(sphere, period)
+    free = solve(ReactiveControl(system, window=(0.0, 2 * period)), dt=period / 30)
+    s_max = 0.5 * float(np.abs(free["ocp_stroke"]).max())
+    f_max = 0.5 * float(np.abs(free["ocp_force"]).max())
+    lim = solve(ReactiveControl(system, window=(0.0, 2 * period), stroke_limit=s_max,
+                                force_limit=f_max), dt=period / 30)
+    assert 0 < float(lim["objective"]) < 0.95 * float(free["objective"])
+    assert np.abs(lim["ocp_collocation_stroke"]).max() <= s_max * (1 + 1e-6)
+    assert np.abs(lim["ocp_stroke"]).max() <= s_max * (1 + 1e-6)
+    assert np.abs(lim["ocp_collocation_force"]).max() <= f_max * (1 + 1e-6)
+    # the heave output of the ODE is the stroke of a PTO to ground
+    heave = lim["position"].sel(body="sphere", dof="heave").values
+    np.testing.assert_allclose(heave, lim["ocp_stroke"].values, atol=1e-9 * s_max)
+
+
+def test_time_varying_damping_absorbs_at_least_the_best_constant(sphere) -> None:
+    tr = _truth(sphere, 1.25)
+    period = tr["period"]
+    system = _system(sphere, period)
+    bounds = (0.0, 0.5 * abs(tr["z_fit"]))
+    const = solve(OptimalDamping(system, bounds=bounds, window=(0.0, 2 * period)),
+                  dt=period / 30)
+    tv = solve(OptimalDamping(system, kind="time_varying", bounds=bounds,
+                              window=(0.0, 2 * period)), dt=period / 30)
+    assert const.attrs["optimal_damping"] == pytest.approx(bounds[1], rel=1e-6)
+    assert float(tv["objective"]) >= float(const["objective"]) * (1 - 1e-6)
+    b = tv["ocp_damping"].values
+    assert b.min() >= -1e-6 * bounds[1] and b.max() <= bounds[1] * (1 + 1e-6)
