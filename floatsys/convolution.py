@@ -80,17 +80,23 @@ def stage_kernels(kernel: Kernel, dt: float, kernel_length: float) -> np.ndarray
     return dt * kc
 
 
-def _step_function(model: Any, dt: float) -> ca.Function:
-    """``[x, t, u, p, H (n, 3), K0 (n, n)] -> [x_next]``: one RK4 step with the memory stages."""
+def _step_function(model: Any, dt: float, k0: np.ndarray) -> ca.Function:
+    """``[w] -> [x_next]``: one RK4 step with the memory stages.
+
+    ``w = [x; t; u; p; vec(H)]`` packed in one vector (one argument conversion per call is
+    most of the per-step cost); ``H`` (n, 3) holds the history sums of the three stage times.
+    """
     nx, nu, npar = model.x.numel(), model.u.numel(), model.p.numel()
     n = len(model.memory_dofs)
-    x, t = ca.SX.sym("x", nx), ca.SX.sym("t")
-    u, p = ca.SX.sym("u", nu), ca.SX.sym("p", npar)
-    h, k0 = ca.SX.sym("H", n, 3), ca.SX.sym("K0", n, n)
+    w = ca.SX.sym("w", nx + 1 + nu + npar + 3 * n)
+    x, t = w[:nx], w[nx]
+    u, p = w[nx + 1:nx + 1 + nu], w[nx + 1 + nu:nx + 1 + nu + npar]
+    h = ca.reshape(w[nx + 1 + nu + npar:], n, 3)
     iv = [int(i) for i in model.memory_velocity_index]
+    k0m = ca.DM(k0)
 
     def mu(xs: ca.SX, c: float, col: int) -> ca.SX:
-        return h[:, col] + (c * dt / 2) * ca.mtimes(k0, xs[iv])
+        return h[:, col] + (c * dt / 2) * ca.mtimes(k0m, xs[iv])
 
     k1 = model.ode(t, x, u, p, h[:, 0])
     x2 = x + dt / 2 * k1
@@ -99,8 +105,7 @@ def _step_function(model: Any, dt: float) -> ca.Function:
     k3 = model.ode(t + dt / 2, x3, u, p, mu(x3, 0.5, 1))
     x4 = x + dt * k3
     k4 = model.ode(t + dt, x4, u, p, mu(x4, 1.0, 2))
-    return ca.Function("rk4_memory_step", [x, t, u, p, h, k0],
-                       [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    return ca.Function("rk4_memory_step", [w], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
 
 
 def integrate(
@@ -135,7 +140,7 @@ def integrate(
     # velocities stored newest-first in a reversed buffer, zero-padded past t_0:
     # hist[n_steps - k + m] = v_{k-m}
     hist = np.zeros((n_steps + 1 + w, n))
-    step = _step_function(model, dt)
+    step = _step_function(model, dt, k0)
     out = np.empty((problem.x0.size, n_steps + 1))
     mu_out = np.empty((n, n_steps + 1))
     x = problem.x0.astype(float)
@@ -159,7 +164,9 @@ def integrate(
             hist[n_steps - k] = x[iv]
             hk = history(k)
             mu_out[:, k] = hk[:, 0]
-            x = np.asarray(step(x, problem.t[k], problem.u[:, k], problem.p, hk, k0)).ravel()
+            packed = np.concatenate([x, problem.t[k:k + 1], problem.u[:, k], problem.p,
+                                     hk.ravel(order="F")])
+            x = step(packed).full().ravel()
             out[:, k + 1] = x
             if not np.all(np.isfinite(x)):
                 raise SimulationError(f"convolution: non-finite state at t = "

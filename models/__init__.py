@@ -1,0 +1,4 @@
+"""User-level example systems, one file each; load them with ``floatsys.models_loader.load_model``.
+
+Each module defines ``build(**overrides) -> floatsys.System`` and ``RUN_DEFAULTS``.
+"""

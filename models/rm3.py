@@ -1,0 +1,101 @@
+"""WEC-Sim's RM3 two-body point absorber: a float and a spar/plate with a linear PTO in heave.
+
+Float mass 725 834 kg, spar 886 691 kg (rho V, WEC-Sim ``mass = 'equilibrium'``); inertias
+about the CG, float diag(20 907 301, 21 306 090.66, 37 085 481.11) kg m^2 and spar
+diag(94 419 614.57, 94 407 091.24, 28 542 224.82) kg m^2 (WEC-Sim examples/RM3, see
+../shared/data/README.md section 2.4). Body reference points = the WAMIT body origins (the
+CGs, z = -0.72 m and -21.29 m). Linear PTO damping 1.2e6 N s/m on the relative heave, no
+stiffness. Hydrostatics from the hydro file. Both bodies move in heave only: WEC-Sim joins
+them with a translational PTO constraint (relative heave only), which the ODE has no
+kinematic constraint for, and its regression runs are heave-only. Wave: regular, H = 2.5 m,
+T = 8 s, 100 s ramp, towards +x; rho = 1000 kg/m^3, g = 9.81 m/s^2. Run: 400 s at dt 0.1 s.
+
+The hydro data are not in the repository: pass ``hydro_path`` (``floatsys run rm3 --hydro
+PATH``), e.g. ``../shared/data/WEC-Sim/examples/BEMIO/WAMIT/RM3/rm3.out``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from floatsys.bodies import Body
+from floatsys.connections import LinearPTO
+from floatsys.errors import ModelError
+from floatsys.models_loader import make_wave
+from floatsys.system import System
+
+RHO = 1000.0
+G = 9.81
+MASS = {"float": 725_834.0, "spar": 886_691.0}
+INERTIA = {"float": (20_907_301.0, 21_306_090.66, 37_085_481.11),
+           "spar": (94_419_614.57, 94_407_091.24, 28_542_224.82)}
+PTO_DAMPING = 1.2e6  # N s/m
+RAMP_TIME = 100.0  # s
+DOFS = ("heave",)
+WAVE_DEFAULTS = {"height": 2.5, "period": 8.0, "Hs": 2.5, "Tp": 8.0, "seed": 1}
+RUN_DEFAULTS: dict[str, Any] = {"tf": 400.0, "dt": 0.1, "solver": "cvodes",
+                                "radiation": "state_space"}
+EXAMPLE_HYDRO = "../shared/data/WEC-Sim/examples/BEMIO/WAMIT/RM3/rm3.out"
+
+
+def build(
+    *,
+    hydro_path: str | Path | None = None,
+    coupling: bool = True,
+    wave: Any = "regular",
+    height: float | None = None,
+    period: float | None = None,
+    Hs: float | None = None,
+    Tp: float | None = None,
+    seed: int | None = None,
+    tf: float | None = None,
+    dt: float | None = None,
+    solver: str | None = None,
+    radiation: str | None = None,
+    pto_damping: float = PTO_DAMPING,
+) -> System:
+    """The RM3 system; run settings in ``system.run_defaults``.
+
+    Parameters
+    ----------
+    hydro_path
+        RM3 hydro data (WAMIT ``.out`` or numeric set, Capytaine NetCDF); required.
+    coupling
+        Body-to-body hydrodynamic coupling (on; WEC-Sim's default is off).
+    wave, height, period, Hs, Tp, seed
+        ``"regular"`` (H 2.5 m, T 8 s), ``"irregular"`` (PM, Hs 2.5 m, Tp 8 s), ``"none"`` or
+        a ``floatsys.waves`` wave.
+    tf, dt, solver, radiation
+        Run-setting overrides.
+    pto_damping
+        Default of the ``pto.damping`` parameter (N s/m).
+    """
+    if hydro_path is None:
+        raise ModelError("the RM3 model needs its hydro data: pass hydro_path (CLI: --hydro "
+                         f"PATH), e.g. {EXAMPLE_HYDRO}", owner="rm3", field="hydro_path")
+    from floatsys.io.dispatch import read_hydro
+
+    hydro = read_hydro(hydro_path, rho=RHO, g=G)
+    names = [str(b) for b in hydro["body"].values]
+    if len(names) != 2:
+        raise ModelError(f"expected two bodies (float, spar) in {hydro_path}, found {names}",
+                         owner="rm3", field="hydro_path")
+    bodies = [
+        Body.from_hydro(hydro, hydro_name, name=name, mass=MASS[name],
+                        inertia=np.diag(INERTIA[name]), active_dofs=DOFS)
+        for name, hydro_name in zip(("float", "spar"), names, strict=True)
+    ]
+    w = make_wave(wave, height=height, period=period, Hs=Hs, Tp=Tp, seed=seed, direction=0.0,
+                  defaults=WAVE_DEFAULTS, g=G, ramp_time=RAMP_TIME)
+    pto = LinearPTO(name="pto", body_a="float", dof_a="heave", body_b="spar",
+                    damping=pto_damping)
+    system = System(bodies, hydro=hydro, wave=w, ptos=[pto], rho=RHO, g=G, coupling=coupling,
+                    name="rm3")
+    run = dict(RUN_DEFAULTS)
+    run.update({k: v for k, v in dict(tf=tf, dt=dt, solver=solver, radiation=radiation).items()
+                if v is not None})
+    system.run_defaults = run
+    return system
