@@ -9,10 +9,14 @@ Tolerance
     The fit quality of a pair is the coefficient of determination R² = 1 - SS_res / SS_tot
     (SS_tot about the mean) of three things: K(t) on the fit grid, B(w) and A(w) - A_inf at the
     data frequencies (the model's ``Re H`` and ``Im H / w``). A pair meets ``tolerance`` when
-    ``1 - R²`` of K and of B are both <= tolerance; A - A_inf is reported and used to choose
-    between orders, but not required, because BEM added mass and damping are only
-    approximately Kramers-Kronig consistent (the missing tail above w_max, irregular
-    frequencies), which caps the R² of A whatever the order.
+    ``1 - R²`` of K <= tolerance. B and A - A_inf are reported and used to choose between
+    orders when the tolerance is not met, but not required: BEM data carry irregular-frequency
+    spikes and are only approximately Kramers-Kronig consistent (the missing tail above
+    w_max), which caps their R² whatever the order.
+
+Symmetry
+    The fit of pair (i, j) uses the symmetric part (B_ij + B_ji) / 2 (and the same for A);
+    the largest asymmetry of the data is reported.
 """
 
 from __future__ import annotations
@@ -223,7 +227,7 @@ def fit_pair(
     omega, b_data, a_data
         Data frequencies (rad/s), B(w) and A(w) - A_inf of the pair, for the R² of B and A.
     tolerance
-        Required 1 - R² of K and B (see the module docstring).
+        Required 1 - R² of K (see the module docstring).
     max_order
         Largest number of exponentials.
     refit
@@ -261,7 +265,7 @@ def fit_pair(
         r2_k = _r2(k, phi @ coef)
         r2_b = _r2(b_data, h_fit.real)
         r2_a = _r2(a_data, h_fit.imag / omega)
-        converged = (1 - r2_k) <= tolerance and (1 - r2_b) <= tolerance
+        converged = (1 - r2_k) <= tolerance
         ps, rs = _residues(poles, coef)
         cand = PairFit(ps, rs, int(ps.size), r2_k, r2_b, r2_a, converged, reflected, k.size)
         if converged:
@@ -300,7 +304,7 @@ def fit_radiation(
     dofs
         DOF labels to include (default: all).
     tolerance
-        Required ``1 - R²`` of K(t) and of B(w) per pair.
+        Required ``1 - R²`` of K(t) per pair (B and A are reported).
     max_order
         Largest number of poles per pair.
     t_end
@@ -359,8 +363,15 @@ def fit_radiation(
     t_long = dt * np.arange(int(np.floor(t_long_end / dt)) + 1)
     irf = radiation_irf(sub, t_long, tail=tail)
     k_all = irf.values
-    b_all = sub["radiation_damping"].values
-    a_all = sub["added_mass"].values - sub["added_mass_inf"].values[None]
+    b_raw = sub["radiation_damping"].values
+    b_all = 0.5 * (b_raw + np.swapaxes(b_raw, 1, 2))
+    a_raw = sub["added_mass"].values - sub["added_mass_inf"].values[None]
+    a_all = 0.5 * (a_raw + np.swapaxes(a_raw, 1, 2))
+    k_all = 0.5 * (k_all + np.swapaxes(k_all, 1, 2))
+    b_peak = np.sqrt(np.abs(np.einsum("wii->wi", b_raw)).max(axis=0))
+    b_scale = np.outer(b_peak, b_peak)
+    asym = np.abs(b_raw - np.swapaxes(b_raw, 1, 2)).max(axis=0)
+    asymmetry = float(np.max(np.where(b_scale > 0, asym / np.where(b_scale > 0, b_scale, 1), 0)))
     nd = len(dofs)
     peak = np.abs(k_all).max(axis=0)
     diag = np.diag(peak)
@@ -391,7 +402,7 @@ def fit_radiation(
             tolerance=tolerance, max_order=max_order, refit=refit,
         )
         skipped[i, j] = skipped[j, i] = False
-    not_met = [f"{dofs[i]}/{dofs[j]} (1-R2 K {1 - f.r2_k:.2g}, B {1 - f.r2_b:.2g})"
+    not_met = [f"{dofs[i]}/{dofs[j]} (1 - R2 of K {1 - f.r2_k:.2g})"
                for (i, j), f in fits.items() if not f.converged]
     if not_met:
         warnings.warn(
@@ -410,6 +421,7 @@ def fit_radiation(
     if iterations:
         _rescore(fits, model, k_all, dt, w, b_all, a_all)
     report = _report(dofs, fits, skipped, model, tolerance, iterations, irf)
+    report.attrs["damping_asymmetry_max"] = asymmetry
     report.attrs["fit_time"] = time.perf_counter() - start_clock
     return model.with_report(report)
 
