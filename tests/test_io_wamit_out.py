@@ -324,3 +324,22 @@ def test_length_scale_exponents(tmp_path, hemi_lines):
     assert np.allclose(x[..., :2], 4) and np.allclose(x[..., 2], 8)
     c, c_ref = ds["hydrostatic_stiffness"].values, ref["hydrostatic_stiffness"].values
     assert c[2, 2] == pytest.approx(4 * c_ref[2, 2]) and c[4, 4] == pytest.approx(16 * c_ref[4, 4])
+
+
+def test_body_names_from_geometry_files():
+    # mbari.out lists BuoyDraft5cm.gdf and HeaveCone5cm.GDF; the buoy origin is above the SWL.
+    ds = read_wamit_out(shared_file("WEC-Sim_Applications/Cable/hydroData/mbari.out"),
+                        rho=1025.0, **UNVALIDATED)
+    assert list(ds["body"].values) == ["BuoyDraft5cm", "HeaveCone5cm"]
+    np.testing.assert_allclose(ds["body_origin"].values[:, 2], [0.10, -29.95])
+    assert ds.attrs["g"] == 9.80665
+
+
+def test_body_name_sanitising():
+    from floatsys.io._wamit_common import body_names_from_files
+
+    assert body_names_from_files(["C:\\runs\\my buoy.v2.gdf", "spar.GDF"], 2) == ["my_buoy", "spar"]
+    assert body_names_from_files(["float.gdf", "float.gdf"], 2) == ["float_1", "float_2"]
+    assert body_names_from_files(["...gdf"], 1) == ["body1"]
+    assert body_names_from_files(None, 2) == ["body1", "body2"]
+    assert body_names_from_files(["a.gdf"], 2) == ["body1", "body2"]  # count mismatch

@@ -94,7 +94,8 @@ def rows_to_array(rows: Sequence[Row], fields: Sequence[str], file: Path) -> np.
                 if not is_number(tok):
                     raise HydroFileError(f"{tok!r} is not a number", file=file, line=line,
                                          field=name) from None
-        raise  # pragma: no cover - numpy and float() disagree on a token
+        # numpy refused a token that float() accepts: use float() throughout.
+        arr = np.array([float(t) for t in flat]).reshape(len(rows), ncol)
     bad = ~np.isfinite(arr)
     if bad.any():
         r, c = np.argwhere(bad)[0]

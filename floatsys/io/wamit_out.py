@@ -173,7 +173,7 @@ def _scan_periods(lines: list[str], start: int, file: Path) -> _Tables:
         if not s:
             continue
         c = s[0]
-        if c.isdigit() or c == "-":
+        if c.isdigit() or (c == "-" and len(s) > 1 and (s[1].isdigit() or s[1] == ".")):
             if section is None or p is None:
                 continue
             toks = s.split()
