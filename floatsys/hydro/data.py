@@ -285,6 +285,10 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
     b = ds["radiation_damping"].values
     diag = np.einsum("kii->ki", b)
     neg = diag < 0
+    # a DOF whose damping is numerically zero everywhere (yaw of an axisymmetric body) carries
+    # only round-off: its sign is meaningless and not worth a warning
+    floor = 1e-6 * np.abs(diag).max() if diag.size else 0.0
+    neg &= np.abs(diag).max(axis=0)[None, :] > floor
     if np.any(neg):
         for i in np.flatnonzero(neg.any(axis=0)):
             k = np.flatnonzero(neg[:, i])
