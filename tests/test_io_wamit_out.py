@@ -343,3 +343,15 @@ def test_body_name_sanitising():
     assert body_names_from_files(["...gdf"], 1) == ["body1"]
     assert body_names_from_files(None, 2) == ["body1", "body2"]
     assert body_names_from_files(["a.gdf"], 2) == ["body1", "body2"]  # count mismatch
+
+
+def test_haskind_only_file_uses_haskind(tmp_path, sphere):
+    # A run that printed only the Haskind excitation: that one is used, and said so.
+    text = shared_file(OES_SPHERE_OUT).read_text()
+    p = tmp_path / "haskind_only.out"
+    p.write_text(text.replace("DIFFRACTION EXCITING FORCES AND MOMENTS", "(not printed)"))
+    ds = read_wamit_out(p, rho=1000.0)
+    assert ds.attrs["excitation_source"].startswith("haskind")
+    assert "haskind_excitation_force" not in ds
+    np.testing.assert_array_equal(ds["excitation_force"].values,
+                                  sphere["haskind_excitation_force"].values)
