@@ -259,6 +259,8 @@ class _Build:
     t: Any
     p: dict[str, Any]
     u: dict[str, Any]
+    p_vec: Any
+    p0: np.ndarray
     position: dict[str, Any] = field(default_factory=dict)
     velocity: dict[str, Any] = field(default_factory=dict)
     forces: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -678,7 +680,8 @@ class System:
         f_mem = ca.SX.sym("f_mem", len(memory_dofs)) if radiation == "external" else None
         psym = {s.name: p[i] for i, s in enumerate(parameters)}
         usym = {s.name: u[i] for i, s in enumerate(inputs)}
-        bld = _Build(t=t, p=psym, u=usym)
+        bld = _Build(t=t, p=psym, u=usym, p_vec=p,
+                     p0=np.array([s.start for s in parameters], dtype=float))
         q, v = x[:nq], x[nq:2 * nq]
         k = 0
         for b in self.bodies:
@@ -768,7 +771,7 @@ class System:
         b_grid = self.hydro["wave_direction"].values
         if self.excitation == "superposition":
             comps = sym_wave.components()
-            self._check_direction(comps, b_grid)
+            self._check_direction(comps, b_grid, bld)
             f = excitation_superposition(bld.t, tuple(comps), sym_wave.ramp(bld.t), w_grid,
                                          b_grid, xdata, self.name)
         else:
@@ -776,19 +779,12 @@ class System:
         for i, b in enumerate(linked):
             bld.forces[b.name]["excitation"] = f[6 * i:6 * i + 6]
 
-    def _check_direction(self, comps: Any, b_grid: np.ndarray) -> None:
+    def _check_direction(self, comps: Any, b_grid: np.ndarray, bld: _Build) -> None:
         """With a single heading in the data, every wave direction must be that heading."""
         if b_grid.size != 1 or comps.direction.shape[0] == 0:
             return
         beta = ca.SX(comps.direction)
-        defaults = {wp.name: wp.value for wp in self.wave.parameters()}
-        sym = ca.symvar(beta)
-        if sym:
-            names = [s.name() for s in sym]
-            vals = [defaults.get(n, 0.0) for n in names]
-            beta_num = np.asarray(ca.Function("b", sym, [beta])(*vals)).ravel()
-        else:
-            beta_num = np.asarray(ca.evalf(beta).full()).ravel()
+        beta_num = np.asarray(ca.Function("b", [bld.p_vec], [beta])(bld.p0)).ravel()
         diff = np.angle(np.exp(1j * (beta_num - b_grid[0])))
         if np.any(np.abs(diff) > 1e-6):
             raise ModelError(f"the hydro data have the single heading "
