@@ -138,3 +138,49 @@ def test_time_varying_damping_absorbs_at_least_the_best_constant(sphere) -> None
     assert float(tv["objective"]) >= float(const["objective"]) * (1 - 1e-6)
     b = tv["ocp_damping"].values
     assert b.min() >= -1e-6 * bounds[1] and b.max() <= bounds[1] * (1 + 1e-6)
+
+
+def _max_rel_diff(sim, ocp, var: str) -> float:
+    a = sim[var].sel(body="sphere", dof="heave").values
+    b = ocp[var].sel(body="sphere", dof="heave").values
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+def test_simulate_reproduces_the_start_up_reactive_trajectory(sphere) -> None:
+    """floatsys.simulate with the OCP's force (zero-order hold on the OCP's own intervals, as
+    the OCP applies it) from rest reproduces the OCP's node states."""
+    import floatsys as fs
+
+    period = _truth(sphere, 0.8)["period"]
+    system = _system(sphere, period)
+    h = period / 20
+    res = solve(ReactiveControl(system, window=(2 * period, 4 * period), periodic=False,
+                                force_limit=2e5), dt=h)
+    assert res.attrs["periodic"] == 0 and float(res["objective"]) > 0
+    sim = fs.simulate(system, tf=4 * period, dt=h, inputs={"pto.force_input":
+                                                           res["ocp_force"].values},
+                      rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(sim["time"].values, res["time"].values, atol=1e-12)
+    # collocation error at the nodes, O((w h)^(2d+1)) = (pi/10)^7 ~ 3e-4 before an error
+    # constant well below 1e-2 (measured 1.3e-6 with the force switching at the limit); the
+    # reference run is at rtol 1e-10
+    assert _max_rel_diff(sim, res, "position") < 1e-5
+    assert _max_rel_diff(sim, res, "velocity") < 1e-5
+
+
+def test_simulate_reproduces_the_periodic_optimum(sphere) -> None:
+    """From the OCP's periodic initial state (radiation states included) with the optimal
+    damping as the ODE parameter, simulate stays on the OCP's orbit and absorbs its power."""
+    import floatsys as fs
+
+    period = _truth(sphere, 0.8)["period"]
+    system = _system(sphere, period)
+    h = period / 20
+    res = solve(OptimalDamping(system, window=(0.0, 2 * period)), dt=h)
+    b = res.attrs["optimal_damping"]
+    sim = fs.simulate(system, tf=2 * period, dt=h, x0=res["ocp_state"].values[0],
+                      parameters={"pto.damping": b}, rtol=1e-10, atol=1e-10)
+    assert _max_rel_diff(sim, res, "position") < 1e-6  # measured 7e-8
+    assert _max_rel_diff(sim, res, "velocity") < 1e-6
+    power = sim["pto_power"].sel(pto="pto").values[:-1].mean()
+    assert power == pytest.approx(float(res["objective"]), rel=1e-6)
