@@ -361,7 +361,6 @@ def build_hydro(
         "water_depth_source": (f"file ({header.file.name})" if header is not None
                                and header.water_depth is not None
                                else "not stated; deep water assumed"),
-        "wamit_period_count": int(co.period.size),
     })
     ds = make_hydro(
         body_names=names,
