@@ -199,7 +199,9 @@ def run_buoy_bem(omegas: Sequence[float], *, geometry: BuoyGeometry = EXAMPLE_BU
     runtime = time.perf_counter() - start
     ds["hydrostatic_stiffness"] = (("influenced_dof", "radiating_dof"),
                                    buoyancy_stiffness(body, rho=rho, g=g))
-    ds.attrs.update(symmetrise_radiation(ds))
+    # (assigning variables may replace ds.attrs: evaluate before updating)
+    notes = symmetrise_radiation(ds)
+    ds.attrs.update(notes)
     ds.attrs.update({
         "hydrostatics_include_gravity": 0,
         "bem_runtime_s": round(runtime, 2),
