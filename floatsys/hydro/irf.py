@@ -75,7 +75,7 @@ def filon_weights(omega: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndar
     td = t[:, None] * d[None, :]
     # on an interval f = c0 + c1 (w - m) with c0 = (fa + fb)/2, c1 = (fb - fa)/(2d)
     s0 = 2.0 * d * _sinc(td)  # int cos(u t) du over [-d, d]
-    s1 = 2.0 * d**3 * _g(td)  # int u sin(u t) du over [-d, d]
+    s1 = 2.0 * d**3 * t[:, None] * _g(td)  # int u sin(u t) du over [-d, d]
     cos_c0 = np.cos(tm) * s0
     cos_c1 = -np.sin(tm) * s1
     sin_c0 = np.sin(tm) * s0
