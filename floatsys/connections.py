@@ -85,8 +85,13 @@ def piecewise_linear(x: Any, table: tuple[np.ndarray, np.ndarray]) -> Any:
 
 
 def smooth_max0(value: Any, width: Any) -> Any:
-    """Smooth ``max(0, value)``: ``0.5 (value + sqrt(value^2 + width^2))``; exact for width 0."""
-    return 0.5 * (value + ca.sqrt(value**2 + width**2))
+    """Smooth ``max(0, value)``: ``0.5 (value + sqrt(value^2 + width^2))``; exact for width 0.
+
+    Width 0 switches to ``fmax(0, value)`` so the derivative stays finite at ``value = 0``
+    (the square-root form would give 0/0 there).
+    """
+    smooth = 0.5 * (value + ca.sqrt(value**2 + width**2))
+    return ca.if_else(width > 0, smooth, ca.fmax(value, 0))
 
 
 @dataclass(frozen=True, eq=False)

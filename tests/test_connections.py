@@ -127,6 +127,9 @@ def test_smooth_max_limits():
     f = ca.Function("f", [v, wdt], [smooth_max0(v, wdt)])
     assert float(f(-3.0, 0.0)) == 0.0 and float(f(3.0, 0.0)) == 3.0
     assert float(f(0.0, 2.0)) == pytest.approx(1.0)
+    # width 0 at value 0 (a line at its natural length with exact slack): finite derivative
+    jac = ca.Function("j", [v, wdt], [ca.jacobian(smooth_max0(v, wdt), v)])
+    assert np.isfinite(float(jac(0.0, 0.0)))
 
 
 @pytest.mark.parametrize(

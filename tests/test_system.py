@@ -405,3 +405,34 @@ def test_system_validation_errors():
     with pytest.raises(ModelError) as err:
         System([ok], hydro=hydro, excitation="fft")
     assert err.value.field == "excitation"
+
+
+def test_drag_uses_the_wave_velocity_at_the_moving_body():
+    wave = RegularWave(amplitude=1.0, period=6.0, ramp_time=0.0)
+    kw = dict(mass=2050.0, S=5.0, displacement=2.0, x0=(3.0, 0.0, -1.0),
+              drag_area=(2.0, 0.0, 5.0), drag_coefficient=(1.0, 0.0, 1.2),
+              active_dofs=("surge", "heave"))
+    m = System([Body("buoy", **kw)], wave=wave, rho=RHO, g=G).model()
+    still = System([Body("buoy", drag_in_still_water=True, **kw)], wave=wave, rho=RHO,
+                   g=G).model()
+    x = m.initial_state({"buoy.surge": 0.4, "buoy.heave": -0.3, "buoy.surge_velocity": 0.2,
+                         "buoy.heave_velocity": -0.5})
+    for t in (0.7, 2.9):
+        u = wave.velocity(t, 3.4, 0.0, -1.3)  # at x0 + displacement
+        rel = u - np.array([0.2, 0.0, -0.5])
+        expected = 0.5 * RHO * np.array([2.0, 0.0, 6.0]) * np.abs(rel) * rel
+        assert _output(m, t, x, "buoy.surge.force_drag") == pytest.approx(expected[0])
+        assert _output(m, t, x, "buoy.heave.force_drag") == pytest.approx(expected[2])
+        assert _output(still, t, x, "buoy.heave.force_drag") == pytest.approx(
+            -0.5 * RHO * 6.0 * 0.5 * -0.5)
+
+
+def test_wind_speed_is_a_parameter():
+    body = Body("buoy", mass=2050.0, S=5.0, displacement=2.0, wind_area=(0.875, 0.875, 0.0),
+                wind_drag_coefficient=(1.5, 1.5, 0.0), active_dofs=("surge",))
+    m = System([body], rho=RHO, g=G, wind_speed=5.0).model()
+    f5 = _output(m, 0.0, m.x0, "buoy.surge.force_wind")
+    p = m.parameter_vector({"wind.speed": 10.0, "wind.direction": np.pi})
+    f10 = _output(m, 0.0, m.x0, "buoy.surge.force_wind", p)
+    assert f5 == pytest.approx(0.5 * 1.225 * 1.5 * 0.875 * 25.0)
+    assert f10 == pytest.approx(-4.0 * f5)
