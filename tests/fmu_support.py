@@ -79,9 +79,5 @@ class Logged:
     def get(self, *names: str) -> list[float]:
         return self.fmu.getReal([self.vr[n] for n in names])
 
-    def set(self, **values: float) -> None:
-        for k, v in values.items():
-            self.fmu.setReal([self.vr[k.replace("__", ".")]], [v])
-
     def errors(self) -> list[str]:
         return [m for s, m in self.messages if s >= 3]

@@ -59,8 +59,8 @@ def export_fmu(
     rk4_step: float = 0.01,
     model_identifier: str | None = None,
     build_dir: str | Path | None = None,
-    stop_time: float = 100.0,
-    step_size: float = 0.1,
+    stop_time: float | None = None,
+    step_size: float | None = None,
 ) -> Path:
     """Export ``system`` as a native FMU.
 
@@ -92,7 +92,13 @@ def export_fmu(
         Where the sources and binary are built; default ``fmu_build/<identifier>-fmi<N>`` in
         the current directory.
     stop_time, step_size
-        The ``DefaultExperiment`` of the modelDescription, s.
+        The ``DefaultExperiment`` of the modelDescription, s; default: the system's
+        ``run_defaults`` tf and dt (else 100 s and 0.1 s).
+
+    Notes
+    -----
+    The initial state (FMU parameters ``<state>_start``) is the model's ``x0`` with the
+    system's ``run_defaults["x0"]`` overrides, as :func:`floatsys.simulate` starts from.
 
     Returns
     -------
@@ -123,7 +129,10 @@ def export_fmu(
     if root.exists():
         shutil.rmtree(root)
     src = root / "sources"
-    layout = build_layout(model, rtol=rtol, atol=atol, rk4_step=rk4_step, method=solver)
+    run = dict(getattr(system, "run_defaults", None) or {})
+    x0 = model.initial_state(run["x0"]) if run.get("x0") and hasattr(model, "initial_state") \
+        else None
+    layout = build_layout(model, rtol=rtol, atol=atol, rk4_step=rk4_step, method=solver, x0=x0)
 
     generated = codegen.generate_casadi(model, src)
     digest = hashlib.sha256(generated[0].read_bytes())
@@ -148,7 +157,9 @@ def export_fmu(
         model_name=name, model_identifier=ident, guid=guid,
         description=f"floatsys model {name}: floating bodies in waves (one CasADi ODE)",
         generation_tool=f"floatsys {__version__}", sources=c_files,
-        stop_time=stop_time, step_size=step_size, tolerance=rtol,
+        stop_time=float(stop_time if stop_time is not None else run.get("tf", 100.0)),
+        step_size=float(step_size if step_size is not None else run.get("dt", 0.1)),
+        tolerance=rtol,
     )
     if fmi_version == "2.0":
         xml = model_description.fmi2_model_description(layout, desc)

@@ -95,7 +95,8 @@ def _finite(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
-def build_layout(model: Any, *, rtol: float, atol: float, rk4_step: float, method: str) -> Layout:
+def build_layout(model: Any, *, rtol: float, atol: float, rk4_step: float, method: str,
+                 x0: Any = None) -> Layout:
     """Lay out the FMU variables of an OdeModel (see ``docs/architecture.md``, System contract).
 
     Parameters
@@ -110,13 +111,15 @@ def build_layout(model: Any, *, rtol: float, atol: float, rk4_step: float, metho
         Default longest step of the fixed-step RK4 solver (s).
     method
         Default ``solver.method``: "rosenbrock" or "rk4".
+    x0
+        Initial state (default ``model.x0``).
     """
     if method not in METHODS:
         raise FMUError(f"solver {method!r} is not known: use one of {sorted(METHODS)}")
     states, inputs = list(model.states), list(model.inputs)
     params, outputs = list(model.parameters), list(model.outputs)
     nx, nu, np_, ny = len(states), len(inputs), len(params), len(outputs)
-    x0 = [float(v) for v in model.x0]
+    x0 = [float(v) for v in (model.x0 if x0 is None else x0)]
     p0 = [float(v) for v in model.p0]
     if len(x0) != nx or len(p0) != np_:
         raise FMUError("model x0/p0 do not match its states/parameters")

@@ -120,14 +120,27 @@ int fsys_set_real(fsys_core *c, unsigned int vr, double v) {
     if (!isfinite(v)) return fsys_fail(c, "setReal: value reference %u: value is not finite", vr);
     if (vr >= FSYS_VR_P && vr < FSYS_VR_P + FSYS_NP) {
         unsigned int i = vr - FSYS_VR_P;
-        if (settable_parameter(c, fsys_p_name[i], 1) != FSYS_OK) return FSYS_ERROR;
+        char what[300];
+        snprintf(what, sizeof what, "setReal of %s", fsys_p_name[i]);
+        if (settable_parameter(c, what, 1) != FSYS_OK) return FSYS_ERROR;
         if (v < fsys_p_min[i] || v > fsys_p_max[i])
             return fsys_fail(c, "%s = %g is outside its range [%g, %g]", fsys_p_name[i], v,
                              fsys_p_min[i], fsys_p_max[i]);
+        double old = c->d.p[i];
         c->d.p[i] = v;
+        /* after initialisation a new value must leave the right-hand side finite (a zero wave
+         * period, say, that the bounds did not exclude) */
+        if (c->d.mode == FSYS_STEP &&
+            (call_ode(c, c->d.t, c->d.x, c->fx) != 0 || !all_finite(c->fx, FSYS_NX))) {
+            c->d.p[i] = old;
+            return fsys_fail(c, "%s = %g makes the model right-hand side non-finite; value "
+                                "rejected", fsys_p_name[i], v);
+        }
     } else if (vr >= FSYS_VR_XSTART && vr < FSYS_VR_XSTART + FSYS_NX) {
         unsigned int i = vr - FSYS_VR_XSTART;
-        if (settable_parameter(c, fsys_x_name[i], 0) != FSYS_OK) return FSYS_ERROR;
+        char what[300];
+        snprintf(what, sizeof what, "setReal of %s_start", fsys_x_name[i]);
+        if (settable_parameter(c, what, 0) != FSYS_OK) return FSYS_ERROR;
         c->d.x_start[i] = v;
         c->d.x[i] = v;
     } else if (vr == FSYS_VR_RTOL || vr == FSYS_VR_ATOL) {
