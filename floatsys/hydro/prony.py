@@ -43,7 +43,7 @@ from floatsys.hydro.statespace import (
 #: |K| envelope below this fraction of the pair's peak ends the automatic fit window.
 DECAY_FRACTION = 1e-3
 #: Upper bound of the number of samples of one pair's K(t).
-MAX_SAMPLES = 800
+MAX_SAMPLES = 400
 
 
 class FitWarning(UserWarning):
@@ -312,7 +312,7 @@ def fit_radiation(
         below 1e-3 of its peak (+20 %), at most pi / dw (beyond, the finite frequency step
         aliases K).
     dt
-        Sample interval of K(t) (s). Default ``max(pi / (4 w_max), t_end / 800)``.
+        Sample interval of K(t) (s). Default ``max(pi / (4 w_max), t_end / 400)``.
     method
         ``"matrix_pencil"`` (the only method).
     skip_threshold

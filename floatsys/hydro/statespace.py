@@ -421,6 +421,14 @@ def enforce_passivity(
         q_inv_half[o:o + n, o:o + n] = (vec_q / np.sqrt(lam_q)) @ vec_q.T
     current = fit
     w_grid = fit.passivity_grid()
+    # Re (i w I - A_b)^-1 B_b per pair on the grid: H_ij = C_b . psi (A and B stay fixed)
+    psi = {}
+    for p, blk in rep.items():
+        sl = slice(blk.start, blk.stop)
+        lam_b, v_b = np.linalg.eig(fit.A[sl, sl])
+        vb = np.linalg.solve(v_b, fit.B[sl, blk.radiating])
+        psi[p] = ((v_b[None, :, :] * (vb / (1j * w_grid[:, None] - lam_b[None, :]))[:, None, :])
+                  .sum(axis=2).real)
     for it in range(max_iter + 1):
         g, s = current._scaled_hermitian(w_grid)
         if g is None:
@@ -437,22 +445,15 @@ def enforce_passivity(
         bad = _local_minima(lo, min(target, -PASSIVITY_TOL) * scale)
         active = np.flatnonzero(s > 0)
         rows, rhs = [], []
-        for k in bad:
-            u = np.zeros(len(current.dofs))
-            u[active] = vec[k, :, 0] * s[active]
-            row = np.zeros(n_par)
-            for p in pairs:
-                blk = rep[p]
-                sl = slice(blk.start, blk.stop)
-                a = current.A[sl, sl]
-                b = current.B[sl, blk.radiating]
-                psi = np.linalg.solve(1j * w_grid[k] * np.eye(a.shape[0]) - a, b).real
-                i, j = p
-                weight = u[i] * u[j] * (1.0 if i == j else 2.0)
-                row[offsets[p]:offsets[p] + psi.size] += 2.0 * weight * psi
-            rows.append(row)
-            rhs.append(target * scale - lo[k])
-        dc = q_inv_half @ _least_distance(np.array(rows) @ q_inv_half, np.array(rhs))
+        u = np.zeros((bad.size, len(current.dofs)))
+        u[:, active] = vec[bad, :, 0] * s[active][None, :]
+        gmat = np.zeros((bad.size, n_par))
+        for p in pairs:
+            i, j = p
+            weight = u[:, i] * u[:, j] * (2.0 if i == j else 4.0)
+            gmat[:, offsets[p]:offsets[p] + psi[p].shape[1]] = weight[:, None] * psi[p][bad]
+        rows, rhs = gmat, target * scale - lo[bad]
+        dc = q_inv_half @ _least_distance(rows @ q_inv_half, rhs)
         c_new = current.C.copy()
         for blk in current.blocks:
             o = offsets[blk.pair]
