@@ -22,7 +22,11 @@ Excitation modes: ``"superposition"`` sums the frequency-domain excitation over 
 components (exact for the wave model, wave parameters stay ODE parameters); ``"irf"`` convolves
 the excitation IRF with the elevation history, precomputed in numpy on a fine time grid over
 ``[0, excitation_horizon]`` (elevation known ahead, so the non-causal kernel is fine) and
-embedded as a linear interpolant in t: the wave parameters are then fixed at their defaults.
+embedded as a linear interpolant in t: the excitation then uses the wave parameters' default
+values (changing ``wave.*`` parameters still changes ``eta`` and drag, not the excitation).
+The data's excitation is relative to the wave at the global origin with each body where the
+BEM run put it (``body_origin``); a body whose ``x0`` lies elsewhere horizontally sees the wave
+phase-shifted by ``k (dx cos b + dy sin b)`` (an array of copies of one BEM body).
 """
 
 from __future__ import annotations
@@ -764,20 +768,31 @@ class System:
 
         if self.excitation == "none" or self.hydro is None or isinstance(self.wave, NoWave):
             return
-        linked = [b for b in self.bodies if b.hydro_body is not None]
-        labels = [lbl for b in linked for lbl in self._body_labels(b)]
-        xdata = self.hydro["excitation_force"].sel(influenced_dof=labels).values
         w_grid = self.hydro["omega"].values
         b_grid = self.hydro["wave_direction"].values
+        origins = dict(zip(self.hydro["body"].values.tolist(),
+                           self.hydro["body_origin"].values, strict=True))
+        comps = sym_wave.components()
         if self.excitation == "superposition":
-            comps = sym_wave.components()
             self._check_direction(comps, b_grid, bld)
-            f = excitation_superposition(bld.t, tuple(comps), sym_wave.ramp(bld.t), w_grid,
-                                         b_grid, xdata, self.name)
-        else:
-            f = self._excitation_irf(bld.t, labels)
-        for i, b in enumerate(linked):
-            bld.forces[b.name]["excitation"] = f[6 * i:6 * i + 6]
+        for b in self.bodies:
+            if b.hydro_body is None:
+                continue
+            labels = self._body_labels(b)
+            # X is relative to the wave at the global origin with the body where the BEM run
+            # put it; a body placed elsewhere sees the wave shifted by its horizontal offset
+            dx, dy = b.x0[:2] - origins[b.name][:2]
+            if self.excitation == "superposition":
+                omega, amp, phase, beta, k = comps
+                if dx or dy:
+                    phase = phase - k * (dx * ca.cos(beta) + dy * ca.sin(beta))
+                xdata = self.hydro["excitation_force"].sel(influenced_dof=labels).values
+                f = excitation_superposition(bld.t, (omega, amp, phase, beta, k),
+                                             sym_wave.ramp(bld.t), w_grid, b_grid, xdata,
+                                             b.name)
+            else:
+                f = self._excitation_irf(bld.t, labels, (float(dx), float(dy)))
+            bld.forces[b.name]["excitation"] = f
 
     def _check_direction(self, comps: Any, b_grid: np.ndarray, bld: _Build) -> None:
         """With a single heading in the data, every wave direction must be that heading."""
@@ -792,7 +807,7 @@ class System:
                              f"{np.degrees(beta_num[np.argmax(np.abs(diff))]):.4g} deg",
                              owner=self.name, field="wave")
 
-    def _excitation_irf(self, t: Any, labels: list[str]) -> Any:
+    def _excitation_irf(self, t: Any, labels: list[str], offset: tuple[float, float]) -> Any:
         from scipy.signal import fftconvolve
 
         from floatsys.hydro.irf import excitation_irf
@@ -819,14 +834,14 @@ class System:
         grid = dt * np.arange(math.ceil(self.excitation_horizon / dt) + 1)
         # elevation on [-window, horizon + window]; zero before t = 0 (the reference pads zeros)
         t_eta = dt * np.arange(-n_k, grid.size + n_k)
-        eta = np.where(t_eta >= 0.0, self.wave.elevation(t_eta), 0.0)
+        eta = np.where(t_eta >= 0.0, self.wave.elevation(t_eta, *offset), 0.0)
         # F(t_n) = sum_k K(tau_k) eta(t_n - tau_k) dt  (rectangle rule on the uniform grid)
         force = np.stack([fftconvolve(eta, kernel[:, j], mode="valid") * dt
                           for j in range(len(labels))], axis=1)
         force = force[: grid.size]
-        interp = ca.interpolant(f"{self.name}_excitation_irf", "linear", [grid],
+        body = labels[0].rpartition(".")[0]
+        interp = ca.interpolant(f"{body}_excitation_irf", "linear", [grid],
                                 force.ravel(order="C"))
-        self._excitation_irf_table = (grid, force)
         return ca.reshape(interp(ca.fmin(ca.fmax(t, 0.0), grid[-1])), len(labels), 1)
 
     def _connections(self, bld: _Build) -> None:

@@ -436,3 +436,22 @@ def test_wind_speed_is_a_parameter():
     f10 = _output(m, 0.0, m.x0, "buoy.surge.force_wind", p)
     assert f5 == pytest.approx(0.5 * 1.225 * 1.5 * 0.875 * 25.0)
     assert f10 == pytest.approx(-4.0 * f5)
+
+
+@pytest.mark.parametrize("excitation", ["superposition", "irf"])
+def test_body_moved_from_its_bem_position_sees_the_wave_later(excitation):
+    hydro = _read_sphere()
+    wave = RegularWave(amplitude=1.0, period=8.0, ramp_time=0.0)
+    dx = 12.0
+    kw = dict(mass=SPHERE_MASS, active_dofs=("heave",))
+    here = Body.from_hydro(hydro, "sphere", **kw)
+    there = Body.from_hydro(hydro, "sphere", x0=(dx, 0.0, -2.0), **kw)
+    opts = dict(hydro=hydro, wave=wave, excitation=excitation, excitation_horizon=100.0)
+    m0 = System([here], **opts).model("none")
+    m1 = System([there], **opts).model("none")
+    delay = wave.wavenumber * dx / wave.omega  # deep water, wave towards +x
+    name = "sphere.heave.force_excitation"
+    scale = np.abs(hydro["excitation_force"].values[:, 0, 2]).max()
+    for t in (70.0, 73.3, 81.9):
+        assert _output(m1, t, m1.x0, name) == pytest.approx(
+            _output(m0, t - delay, m0.x0, name), abs=2e-3 * scale)
