@@ -41,3 +41,5 @@ TEST01_OUT = (
     "OpenWARP/Contest_Output/Test_Case_Implementations/Part1/source/automated_test/"
     "testruns/out/test01.out"
 )
+MBARI_SNL = "mbari_wec_gz/buoy_description/models/mbari_wec_base/hydrodynamic_coeffs/mbari_snl"
+BEMIO_SPHERE = "WEC-Sim/examples/BEMIO/WAMIT/Sphere/sphere"

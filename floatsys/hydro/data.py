@@ -10,7 +10,8 @@ variables
     ``added_mass`` (omega, influenced_dof, radiating_dof), ``radiation_damping`` (same),
     ``added_mass_inf`` (influenced_dof, radiating_dof), optional ``added_mass_zero``,
     ``excitation_force`` (omega, wave_direction, influenced_dof; complex, per metre of wave
-    amplitude), optional ``froude_krylov_force`` and ``diffraction_force`` (same),
+    amplitude), optional ``froude_krylov_force``, ``diffraction_force`` and
+    ``haskind_excitation_force`` (same),
     ``hydrostatic_stiffness`` (influenced_dof, radiating_dof), ``body_origin`` (body, axis, m),
     optional ``displaced_volume`` (body, m^3), ``center_of_buoyancy`` and ``center_of_gravity``
     (body, axis, m); optional precomputed impulse responses ``radiation_irf``
@@ -35,9 +36,10 @@ from floatsys.errors import HydroDataError
 
 AXES = ("x", "y", "z")
 
-#: Relative asymmetry of A and B above which a file is rejected (BEM solvers give ~1e-3).
-SYMMETRY_REJECT = 0.05
-#: Relative asymmetry that is reported as a warning.
+#: Asymmetry of A or B, relative to sqrt(max|X_ii| max|X_jj|) over all frequencies, above which
+#: a warning names the pair. Low-order panel codes print coupling terms (sway-roll, surge-pitch,
+#: body-to-body) whose transposes differ by 10-50 % of that scale (RM3, IEA-15), so asymmetry is
+#: reported, never rejected and never silently symmetrised.
 SYMMETRY_WARN = 1e-2
 
 
@@ -70,6 +72,7 @@ def make_hydro(
     added_mass_zero: np.ndarray | None = None,
     froude_krylov_force: np.ndarray | None = None,
     diffraction_force: np.ndarray | None = None,
+    haskind_excitation_force: np.ndarray | None = None,
     displaced_volume: np.ndarray | None = None,
     center_of_buoyancy: np.ndarray | None = None,
     center_of_gravity: np.ndarray | None = None,
@@ -121,7 +124,9 @@ def make_hydro(
     def rad(a: np.ndarray, name: str) -> np.ndarray:
         a = np.asarray(a, dtype=float)
         if a.shape != (omega.size, n, n):
-            raise HydroDataError(f"{source}: {name} has shape {a.shape}, expected {(omega.size, n, n)}")
+            raise HydroDataError(
+                f"{source}: {name} has shape {a.shape}, expected {(omega.size, n, n)}"
+            )
         return a[order]
 
     def mat(a: np.ndarray, name: str) -> np.ndarray:
@@ -160,7 +165,8 @@ def make_hydro(
         data_vars["added_mass_zero"] = (pair, mat(added_mass_zero, "added_mass_zero"),
                                         {"long_name": "zero-frequency added mass"})
     for name, arr in (("froude_krylov_force", froude_krylov_force),
-                      ("diffraction_force", diffraction_force)):
+                      ("diffraction_force", diffraction_force),
+                      ("haskind_excitation_force", haskind_excitation_force)):
         if arr is not None:
             data_vars[name] = (ex, exc(arr, name), {"long_name": name.replace("_", " ")})
     nb = len(body_names)
@@ -173,8 +179,9 @@ def make_hydro(
     for name, arr in (("center_of_buoyancy", center_of_buoyancy),
                       ("center_of_gravity", center_of_gravity)):
         if arr is not None:
+            long_name = name.replace("_", " ") + " (body frame)"
             data_vars[name] = (("body", "axis"), np.asarray(arr, float).reshape(nb, 3),
-                               {"units": "m", "long_name": name.replace("_", " ") + " (body frame)"})
+                               {"units": "m", "long_name": long_name})
     coords: dict[str, Any] = {
         "omega": ("omega", omega[order], {"units": "rad/s"}),
         "wave_direction": ("wave_direction", wave_direction, {"units": "rad"}),
@@ -231,8 +238,8 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
     """Check a HydroData dataset; raise on errors, warn (and return the warnings) otherwise.
 
     Errors: NaN or infinite values, frequencies not strictly ascending or not positive,
-    A or B asymmetric by more than 5 %, negative rho or g. Warnings: asymmetry above 1 %,
-    negative diagonal damping (says where and how much; the data are not changed).
+    non-positive rho, g or depth. Warnings: A or B asymmetric above 1 % (names the worst pair),
+    negative diagonal damping (says where and how much). The data are never changed.
 
     Returns
     -------
@@ -247,7 +254,9 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
             raise HydroDataError(f"{src}: {key} = {v!r} must be a positive number")
     depth = ds.attrs.get("water_depth")
     if depth is None or np.isnan(depth) or depth <= 0:
-        raise HydroDataError(f"{src}: water_depth = {depth!r} must be positive (inf for deep water)")
+        raise HydroDataError(
+            f"{src}: water_depth = {depth!r} must be positive (inf for deep water)"
+        )
     w = ds["omega"].values
     if w.size == 0:
         raise HydroDataError(f"{src}: no frequencies")
@@ -255,33 +264,21 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
         raise HydroDataError(f"{src}: omega must be finite and positive")
     if np.any(np.diff(w) <= 0):
         i = int(np.argmax(np.diff(w) <= 0))
-        raise HydroDataError(f"{src}: omega is not strictly ascending (repeated {w[i + 1]:g} rad/s)")
+        raise HydroDataError(
+            f"{src}: omega is not strictly ascending (repeated {w[i + 1]:g} rad/s)"
+        )
     for name in ds.data_vars:
         vals = ds[name].values
         if np.issubdtype(vals.dtype, np.number) and not np.all(np.isfinite(vals)):
             bad = np.argwhere(~np.isfinite(vals))[0]
-            where = ", ".join(f"{d}={ds[name][d].values[i]}" for d, i in zip(ds[name].dims, bad))
+            dims = ds[name].dims
+            coord = ds[name]
+            where = ", ".join(f"{d}={coord[d].values[i]}" for d, i in zip(dims, bad, strict=True))
             raise HydroDataError(f"{src}: {name} has a non-finite value at {where}")
     for name in ("added_mass", "radiation_damping", "added_mass_inf"):
-        a = ds[name].values
-        asym = np.abs(a - np.swapaxes(a, -1, -2))
-        scale = np.sqrt(np.abs(np.einsum("...ii->...i", a))[..., :, None]
-                        * np.abs(np.einsum("...ii->...i", a))[..., None, :])
-        scale = np.maximum(scale, 1e-9 * max(np.abs(a).max(), 1e-300))
-        rel = asym / scale
-        # ignore pairs whose magnitude is negligible relative to the diagonal
-        rel = np.where(asym > 1e-6 * np.abs(a).max(), rel, 0.0)
-        worst = float(rel.max()) if rel.size else 0.0
-        if worst > SYMMETRY_REJECT:
-            idx = np.unravel_index(int(np.argmax(rel)), rel.shape)
-            i, j = idx[-2], idx[-1]
-            raise HydroDataError(
-                f"{src}: {name} is not symmetric: ({ds['influenced_dof'].values[i]}, "
-                f"{ds['radiating_dof'].values[j]}) differs from its transpose by "
-                f"{100 * worst:.1f} % of the diagonal scale"
-            )
-        if worst > SYMMETRY_WARN:
-            notes.append(f"{name} asymmetric by up to {100 * worst:.2f} % of the diagonal scale")
+        note = _asymmetry_note(ds, name)
+        if note:
+            notes.append(note)
     b = ds["radiation_damping"].values
     diag = np.einsum("kii->ki", b)
     neg = diag < 0
@@ -302,6 +299,28 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
     for note in notes:
         warnings.warn(f"{src}: {note}", HydroDataWarning, stacklevel=2)
     return notes
+
+
+def _asymmetry_note(ds: xr.Dataset, name: str) -> str | None:
+    """Describe the worst asymmetry of a radiation matrix variable, or None when negligible."""
+    a = ds[name].values
+    a3 = a if a.ndim == 3 else a[None]
+    diag_peak = np.abs(np.einsum("kii->ki", a3)).max(axis=0)
+    scale = np.sqrt(diag_peak[:, None] * diag_peak[None, :])
+    asym = np.abs(a3 - np.swapaxes(a3, -1, -2)).max(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(scale > 0, asym / scale, 0.0)
+    worst = float(rel.max()) if rel.size else 0.0
+    if worst <= SYMMETRY_WARN:
+        return None
+    i, j = np.unravel_index(int(np.argmax(rel)), rel.shape)
+    n_bad = int(np.count_nonzero(np.triu(rel > SYMMETRY_WARN, 1)))
+    return (
+        f"{name} is not symmetric: ({ds['influenced_dof'].values[i]}, "
+        f"{ds['radiating_dof'].values[j]}) differs from its transpose by up to "
+        f"{100 * worst:.1f} % of sqrt(max|ii| max|jj|) ({n_bad} pairs above "
+        f"{100 * SYMMETRY_WARN:g} %); data kept as read"
+    )
 
 
 def body_names(hydro: xr.Dataset) -> list[str]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import xarray as xr
 
@@ -14,7 +15,11 @@ WAMIT_NUMERIC_SUFFIXES = (".1", ".3", ".3fk", ".3sc", ".hst")
 
 
 def read_hydro(
-    path: str | PathLike[str], *, rho: float | None = None, g: float | None = None
+    path: str | PathLike[str],
+    *,
+    rho: float | None = None,
+    g: float | None = None,
+    **options: Any,
 ) -> xr.Dataset:
     """Read frequency-domain hydrodynamic data into a HydroData dataset (SI units).
 
@@ -27,6 +32,9 @@ def read_hydro(
         Water density (kg/m^3). Overrides the file's value. Required when the file states none.
     g
         Gravity (m/s^2). Overrides the file's value.
+    **options
+        Passed to the reader, e.g. ``require_limits=False`` for a WAMIT file without the
+        infinite-frequency limit, ``validate=False``.
 
     Returns
     -------
@@ -48,21 +56,21 @@ def read_hydro(
         from floatsys.io.wamit import read_wamit_out
 
         _require(p)
-        return read_wamit_out(p, rho=rho, g=g)
+        return read_wamit_out(p, rho=rho, g=g, **options)
     if p.suffix.lower() in WAMIT_NUMERIC_SUFFIXES or (not p.suffix and not p.is_dir()):
         from floatsys.io.wamit import read_wamit_numeric
 
-        return read_wamit_numeric(p, rho=rho, g=g)
+        return read_wamit_numeric(p, rho=rho, g=g, **options)
     if name.endswith(".nc"):
         from floatsys.io.capytaine import read_capytaine_nc
 
         _require(p)
-        return read_capytaine_nc(p, rho=rho, g=g)
+        return read_capytaine_nc(p, rho=rho, g=g, **options)
     if name.endswith(".h5") or name.endswith(".hdf5"):
         from floatsys.io.bemio import read_bemio_h5
 
         _require(p)
-        return read_bemio_h5(p, rho=rho, g=g)
+        return read_bemio_h5(p, rho=rho, g=g, **options)
     _require(p)
     raise HydroFileError(
         "unknown hydrodynamic data format; expected a WAMIT .out, a WAMIT numeric file "
