@@ -94,7 +94,9 @@ class Body:
     added_mass_inf
         6 x 6 infinite-frequency added mass about the reference point (kg, kg m, kg m^2). ``None``:
         taken from the hydro data when ``hydro_body`` is set, zero otherwise. Given explicitly,
-        it overrides the hydro data (as the reference does for the plate).
+        it overrides the hydro data (as the reference does for the plate). BEM matrices are
+        used as given (their small asymmetry is reported by the hydro reader); the system
+        checks that ``M + A_inf`` is positive definite.
     hydro_body
         Name of this body in the system's HydroData (e.g. ``"body1"``); ``None``: no BEM data
         (no excitation or radiation).
@@ -180,10 +182,6 @@ class Body:
             set_(self, sc, _scalar(name, sc, getattr(self, sc), nonnegative=True))
         if self.added_mass_inf is not None:
             a_inf = _matrix(name, "added_mass_inf", self.added_mass_inf, 6)
-            scale = max(np.abs(a_inf).max(), 1e-300)
-            if np.abs(a_inf - a_inf.T).max() > 1e-6 * scale:
-                raise ModelError("added_mass_inf is not symmetric", owner=name,
-                                 field="added_mass_inf")
             set_(self, "added_mass_inf", a_inf)
         if self.hydro_body is not None and not isinstance(self.hydro_body, str):
             raise ModelError(f"expected a body name in the hydro data, got {self.hydro_body!r}",

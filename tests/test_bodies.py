@@ -58,6 +58,7 @@ def test_mass_matrix_gives_the_rigid_body_kinetic_energy():
         (dict(S=-5.0), "S"),
         (dict(displacement=-1.0), "displacement"),
         (dict(added_mass_inf=np.eye(3)), "added_mass_inf"),
+        (dict(added_mass_inf=np.full((6, 6), np.nan)), "added_mass_inf"),
         (dict(hydrostatics="both"), "hydrostatics"),
         (dict(hydrostatics="matrix"), "hydrostatics"),
     ],
