@@ -265,7 +265,7 @@ def radiation_irf(
         "w_max": w_max,
         "added_zero_frequency": int(added_zero),
         "negative_points_clipped": int(clipped.sum()),
-        "tail_energy_fraction_max": float(max(fractions)),
+        "tail_energy_fraction_max": float(max(fractions, default=0.0)),
         "max_abs": float(np.abs(k).max()),
         "report": report,
     }

@@ -345,6 +345,8 @@ def fit_radiation(
         raise FitError(f"fit_radiation: max_order={max_order!r} must be >= 1")
     all_dofs = [str(d) for d in hydro["influenced_dof"].values]
     dofs = list(all_dofs if dofs is None else dofs)
+    if not dofs:
+        raise FitError("fit_radiation: dofs is empty; name at least one DOF label")
     unknown = [d for d in dofs if d not in all_dofs]
     if unknown:
         raise FitError(f"fit_radiation: unknown DOFs {unknown}; the data have {all_dofs}")

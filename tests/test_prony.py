@@ -1,0 +1,176 @@
+"""Matrix-pencil fits of radiation kernels (floatsys.hydro.prony)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from conftest import OES_SPHERE_OUT, RM3_NUMERIC, shared_file
+from test_irf import exact_k, physical_kernel, synthetic_hydro
+
+from floatsys.errors import FitError
+from floatsys.hydro.prony import (
+    FitWarning,
+    _clean_poles,
+    fit_pair,
+    fit_radiation,
+    matrix_pencil_poles,
+)
+
+
+def _sorted(p: np.ndarray) -> np.ndarray:
+    return p[np.lexsort((p.imag, p.real))]
+
+
+def test_matrix_pencil_recovers_poles_exactly():
+    p, r = physical_kernel()
+    dt = 0.05
+    t = dt * np.arange(400)
+    poles = matrix_pencil_poles(exact_k(p, r, t), dt, order=5)
+    np.testing.assert_allclose(_sorted(poles), _sorted(p), rtol=1e-6)
+
+
+def test_fit_pair_recovers_poles_and_residues_of_known_order():
+    p, r = physical_kernel()
+    dt = 0.05
+    t = dt * np.arange(400)
+    w = np.linspace(0.05, 10, 200)
+    h = (r[None] / (1j * w[:, None] - p[None])).sum(axis=1)
+    fit = fit_pair(exact_k(p, r, t), dt, w, h.real, h.imag / w, tolerance=1e-9, max_order=8)
+    assert fit.order == 5
+    assert fit.converged
+    order = np.lexsort((fit.poles.imag, fit.poles.real))
+    ref = np.lexsort((p.imag, p.real))
+    np.testing.assert_allclose(fit.poles[order], p[ref], rtol=1e-6)
+    np.testing.assert_allclose(fit.residues[order], r[ref], rtol=1e-6)
+    assert fit.r2_b > 1 - 1e-9 and fit.r2_a > 1 - 1e-9
+
+
+def test_unstable_poles_are_reflected():
+    p = np.array([0.02 + 0.4j, 0.02 - 0.4j, -0.5 + 1.3j, -0.5 - 1.3j, 0.1])
+    clean, reflected = _clean_poles(p, dt=0.1)
+    assert reflected == 3
+    np.testing.assert_allclose(_sorted(clean), _sorted(-np.abs(p.real) + 1j * p.imag))
+    # a slowly growing component (non-physical, e.g. from noisy data) never gives an unstable fit
+    dt = 0.1
+    t = dt * np.arange(300)
+    k = np.exp(-0.5 * t) * np.cos(1.3 * t) + 0.05 * np.exp(0.02 * t) * np.cos(0.4 * t)
+    w = np.linspace(0.05, 5, 100)
+    for order in range(1, 7):
+        fit = fit_pair(k, dt, w, np.ones_like(w), np.ones_like(w), tolerance=1e-12,
+                       max_order=order, zero_dc=False)
+        assert np.all(fit.poles.real < 0)
+
+
+def test_order_grows_with_tighter_tolerance():
+    hydro = synthetic_hydro(np.linspace(0.02, 30, 1500), {(2, 2): physical_kernel()})
+    loose = fit_radiation(hydro, tolerance=0.05, max_order=10)
+    tight = fit_radiation(hydro, tolerance=1e-6, max_order=10)
+    o_loose = int(loose.report["order"].sel(influenced_dof="b.heave", radiating_dof="b.heave"))
+    o_tight = int(tight.report["order"].sel(influenced_dof="b.heave", radiating_dof="b.heave"))
+    assert o_loose < o_tight
+    assert float(tight.report["r2_K"][2, 2]) >= 1 - 1e-6
+
+
+def test_fit_radiation_reproduces_synthetic_data_and_skips_negligible_pairs():
+    p, r = physical_kernel()
+    p2 = np.array([-0.5 + 0.8j, -0.5 - 0.8j, -1.2])
+    r2 = np.array([4e4 + 2e4j, 4e4 - 2e4j, 0.0])
+    r2[2] = -(2 * (r2[0] / p2[0]).real) * p2[2]  # int K = 0
+    pairs = {
+        (0, 0): (p2, r2),
+        (2, 2): (p, r),
+        (0, 4): (p2, 0.3 * r2),
+        (4, 4): (p2, 2.0 * r2),
+        (0, 2): (p, 1e-6 * r),  # negligible coupling
+    }
+    w = np.linspace(0.02, 30, 1500)
+    hydro = synthetic_hydro(w, pairs)
+    fit = fit_radiation(hydro, tolerance=1e-4)
+    rep = fit.report
+    assert bool(rep["skipped"].sel(influenced_dof="b.surge", radiating_dof="b.heave"))
+    assert bool(rep["skipped"].sel(influenced_dof="b.sway", radiating_dof="b.sway"))
+    assert not bool(rep["skipped"].sel(influenced_dof="b.surge", radiating_dof="b.pitch"))
+    assert fit.stable and fit.is_passive
+    h = fit.frequency_response(w)
+    b = hydro["radiation_damping"].values
+    a = hydro["added_mass"].values - hydro["added_mass_inf"].values
+    for i, j in [(0, 0), (2, 2), (0, 4), (4, 0), (4, 4)]:
+        scale = np.abs(b[:, i, j]).max()
+        # the IRF of band-limited data (w <= 30) and the 1e-4 tolerance bound the error
+        assert np.abs(h[:, i, j].real - b[:, i, j]).max() < 1e-2 * scale
+        assert np.abs(h[:, i, j].imag / w - a[:, i, j]).max() < 1e-2 * np.abs(a[:, i, j]).max()
+    np.testing.assert_allclose(h[:, 0, 4], h[:, 4, 0])
+    # states: surge, heave, pitch diagonals + two blocks for surge-pitch, nothing for the rest
+    orders = rep["order"].values
+    assert fit.n_states == orders[0, 0] + orders[2, 2] + orders[4, 4] + 2 * orders[0, 4]
+
+
+def test_bad_arguments_are_errors():
+    hydro = synthetic_hydro(np.linspace(0.1, 10, 100), {(2, 2): physical_kernel()})
+    with pytest.raises(FitError, match="unknown DOFs"):
+        fit_radiation(hydro, dofs=["b.heave", "x.surge"])
+    with pytest.raises(FitError, match="tolerance"):
+        fit_radiation(hydro, tolerance=0)
+    with pytest.raises(FitError, match="method"):
+        fit_radiation(hydro, method="prony")
+
+
+def test_tolerance_not_met_warns():
+    hydro = synthetic_hydro(np.linspace(0.02, 30, 1500), {(2, 2): physical_kernel()})
+    with pytest.warns(FitWarning, match="not reached"):
+        fit_radiation(hydro, tolerance=1e-12, max_order=2)
+
+
+def _read(path, rho):
+    from floatsys.io.dispatch import read_hydro
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_hydro(path, rho=rho)
+
+
+def test_oes_sphere_fit_reproduces_a_and_b():
+    hydro = _read(shared_file(OES_SPHERE_OUT), 1000.0)
+    fit = fit_radiation(hydro, dofs=["sphere.heave"], tolerance=1e-4)
+    w = hydro["omega"].values
+    h = fit.frequency_response(w)[:, 0, 0]
+    b = hydro["radiation_damping"].sel(influenced_dof="sphere.heave",
+                                       radiating_dof="sphere.heave").values
+    a = (hydro["added_mass"] - hydro["added_mass_inf"]).sel(
+        influenced_dof="sphere.heave", radiating_dof="sphere.heave").values
+    # 1e-4 of the heave peak damping is ~10 N s/m: below the BEM noise at the top (-392 N s/m)
+    assert np.abs(h.real - b).max() < 0.01 * b.max()
+    # A(w) - A_inf: 2 % of its range below 11 rad/s. Above, the BEM data are noisy (negative B
+    # from 11.5 rad/s, A rising above A_inf), which no causal model follows.
+    band = w < 11.0
+    assert np.abs(h.imag / w - a)[band].max() < 0.02 * np.ptp(a)
+    assert float(fit.report["r2_K"][0, 0]) >= 1 - 1e-4
+    assert fit.is_passive
+
+
+def test_rm3_coupling_pairs_are_fitted():
+    from floatsys.io.wamit import read_wamit_numeric
+
+    path = shared_file(RM3_NUMERIC)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        # the RM3 file has a 30 % sway-roll asymmetry that validate_hydro rejects; the fit uses
+        # the symmetric part and reports the asymmetry
+        hydro = read_wamit_numeric(path, rho=1000.0, validate=False)
+        dofs = [str(d) for d in hydro["influenced_dof"].values
+                if str(d).rsplit(".", 1)[1] in ("surge", "heave", "pitch")]
+        assert len(dofs) == 6
+        fit = fit_radiation(hydro, dofs=dofs)
+    rep = fit.report
+    heave = [d for d in fit.dofs if d.endswith("heave")]
+    assert not bool(rep["skipped"].sel(influenced_dof=heave[0], radiating_dof=heave[1]))
+    assert fit.stable and fit.is_passive
+    w = hydro["omega"].values
+    h = fit.frequency_response(w)
+    i, j = fit.dofs.index(heave[0]), fit.dofs.index(heave[1])
+    b = hydro["radiation_damping"].sel(influenced_dof=heave[0], radiating_dof=heave[1]).values
+    # float-spar heave coupling damping within 5 % of its peak (R2_K tolerance 1e-3 and the
+    # passivity correction)
+    assert np.abs(h[:, i, j].real - b).max() < 0.05 * np.abs(b).max()
