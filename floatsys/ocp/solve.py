@@ -25,12 +25,17 @@ from floatsys.ocp.transcription import (
 )
 from floatsys.results import build_results
 
-#: IPOPT defaults: quiet, tight enough that b_opt is resolved far below 0.1 %.
+#: IPOPT defaults: quiet, tight enough that b_opt is resolved far below 0.1 %. MUMPS' own
+#: (MC64) scaling and permutation are off: on long start-up horizons (a 100 s, 250-interval
+#: sphere OCP) they produced a factorisation that failed at the first step ("Restoration
+#: failed"); the variables are already scaled from physical nominal values here.
 DEFAULT_IPOPT: dict[str, Any] = {
     "print_level": 0,
     "sb": "yes",
     "tol": 1e-9,
     "max_iter": 1000,
+    "mumps_permuting_scaling": 0,
+    "mumps_scaling": 0,
 }
 
 
