@@ -1,0 +1,81 @@
+"""``floatsys fmu MODEL --out X.fmu``: export a model as a native FMU and validate it."""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import time
+from pathlib import Path
+from typing import Any
+
+from floatsys.errors import FMUError, ModelError
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``floatsys fmu``; returns its parser."""
+    p = subparsers.add_parser(
+        "fmu",
+        help="export a model as an FMI 2.0 / 3.0 FMU (Co-Simulation + Model Exchange)",
+        description="Export a model from models/ (or a .py file defining build()) as a native "
+        "FMU: C code of the model's CasADi ODE, an embedded stiff solver, no Python inside. "
+        "The FMU is checked with fmpy (and fmutool when installed) after it is built.",
+    )
+    p.add_argument("model", help="model name (single_body, two_body, rm3) or path to a .py file")
+    p.add_argument("--out", type=Path, required=True, help="the .fmu file to write")
+    p.add_argument("--fmi", choices=("2", "3"), default="2", help="FMI version (default 2)")
+    p.add_argument("--solver", choices=("rosenbrock", "rk4"), default="rosenbrock",
+                   help="default embedded solver (FMU parameter solver.method)")
+    p.add_argument("--rtol", type=float, default=1e-6, help="default relative tolerance")
+    p.add_argument("--atol", type=float, default=1e-8,
+                   help="default absolute tolerance (units of each state's nominal value)")
+    p.add_argument("--rk4-step", type=float, default=0.01, help="default RK4 step (s)")
+    p.add_argument("--identifier", help="model identifier (C name of the binary)")
+    p.add_argument("--build-dir", type=Path, help="build folder (default fmu_build/<id>-fmiN)")
+    p.add_argument("--wave", choices=("regular", "irregular", "none"), help="wave kind")
+    p.add_argument("--height", type=float, help="regular wave height H (m)")
+    p.add_argument("--period", type=float, help="regular wave period (s)")
+    p.add_argument("--Hs", type=float, help="irregular sea significant height (m)")
+    p.add_argument("--Tp", type=float, help="irregular sea peak period (s)")
+    p.add_argument("--seed", type=int, help="irregular sea phase seed")
+    p.add_argument("--hydro", type=Path, help="hydro data file for the model")
+    p.add_argument("--no-validate", action="store_true", help="skip fmpy/fmutool checks")
+    return p
+
+
+def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
+    given = {"wave": args.wave, "height": args.height, "period": args.period, "Hs": args.Hs,
+             "Tp": args.Tp, "seed": args.seed,
+             "hydro_path": None if args.hydro is None else str(args.hydro)}
+    given = {k: v for k, v in given.items() if v is not None}
+    params = inspect.signature(build).parameters
+    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        unknown = [k for k in given if k not in params]
+        if unknown:
+            raise ModelError(f"this model's build() does not take {unknown}", owner="fmu",
+                             field=unknown[0])
+    return given
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the model, export the FMU, validate it; returns the exit code."""
+    from floatsys.fmu.export import export_fmu
+    from floatsys.fmu.validate import fmutool_available, validate
+    from floatsys.models_loader import load_model
+
+    module = load_model(args.model)
+    system = module.build(**_build_kwargs(module.build, args))
+    t0 = time.perf_counter()
+    path = export_fmu(system, args.out, fmi_version=f"{args.fmi}.0", solver=args.solver,
+                      rtol=args.rtol, atol=args.atol, rk4_step=args.rk4_step,
+                      model_identifier=args.identifier, build_dir=args.build_dir)
+    model = system.model("state_space")
+    print(f"{path}: FMI {args.fmi}.0 CS+ME, {len(model.states)} states, "
+          f"{len(model.inputs)} inputs, {len(model.parameters)} parameters, "
+          f"{len(model.outputs)} outputs ({time.perf_counter() - t0:.1f} s)")
+    if args.no_validate:
+        return 0
+    problems = validate(path)
+    if problems:
+        raise FMUError(f"{path} fails validation:\n  " + "\n  ".join(problems))
+    print("validation: no problems (fmpy" + (", fmutool" if fmutool_available() else "") + ")")
+    return 0
