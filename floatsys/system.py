@@ -632,7 +632,11 @@ class System:
                 raise ModelError(f"the radiation fit does not cover the active hydro DOFs "
                                  f"{missing} (it has {list(fit.dofs)})", owner=self.name,
                                  field="radiation_fit")
-            fit = RadiationFit(dofs=labels, A=fit.A, B=fit.B, C=fit.C, report=None,
+            report = getattr(fit, "report", None)
+            if report is not None:
+                report = report.assign_coords(influenced_dof=list(labels),
+                                              radiating_dof=list(labels))
+            fit = RadiationFit(dofs=labels, A=fit.A, B=fit.B, C=fit.C, report=report,
                                blocks=getattr(fit, "blocks", ()))
         if not self.coupling:
             parts = []
@@ -643,7 +647,12 @@ class System:
             a = _block_diag([f.A for f in parts])
             bm = _block_diag([f.B for f in parts])
             cm = _block_diag([f.C for f in parts])
-            fit = RadiationFit(dofs=memory_dofs, A=a, B=bm, C=cm)
+            report = fit.report
+            if report is not None:
+                # the cross-body pairs of the report describe terms that are dropped here
+                report = report.sel(influenced_dof=list(memory_dofs),
+                                    radiating_dof=list(memory_dofs))
+            fit = RadiationFit(dofs=memory_dofs, A=a, B=bm, C=cm, report=report)
         else:
             fit = fit.restrict(list(memory_dofs))
         self._fit_cache = _Radiation(fit, fit.A, fit.B, fit.C)
