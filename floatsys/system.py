@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -524,7 +525,9 @@ class System:
         if body.hydrostatics == "none":
             return np.zeros(6)
         if body.hydrostatics == "matrix" and body.displacement == 0:
-            # no displaced volume known: buoyancy balances the weight at the reference position
+            warnings.warn(f"{body.name}: no displaced volume (Body.displacement = 0, none in the "
+                          "hydro data): the constant buoyancy is set to balance the weight at "
+                          "the reference position (rho V = m)", stacklevel=4)
             return buoyancy_force(body, self.rho, self.g, volume=body.mass / self.rho)
         return buoyancy_force(body, self.rho, self.g)
 

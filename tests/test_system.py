@@ -85,6 +85,7 @@ def _two_body_hydro(coupled: float = 0.1):
                       radiation_damping=b, added_mass_inf=a_inf, excitation_force=x,
                       wave_direction=np.array([0.0]), hydrostatic_stiffness=c, rho=RHO, g=G,
                       water_depth=np.inf, source="synthetic",
+                      displaced_volume=np.array([2e3, 4e3]) / RHO,
                       hydrostatics_include_gravity=False)
 
 
@@ -379,6 +380,14 @@ def test_coupling_false_drops_body_to_body_terms():
     h = fit.frequency_response(np.array([1.5]))[0]
     assert h[0, 1] == 0.0 and h[1, 0] == 0.0
     assert abs(h[0, 0]) > 0.0
+
+
+def test_buoyancy_without_a_displaced_volume_is_announced():
+    hydro = _two_body_hydro().drop_vars("displaced_volume")
+    body = Body.from_hydro(hydro, "body1", name="float", mass=2e3, active_dofs=("heave",))
+    with pytest.warns(UserWarning, match="no displaced volume"):
+        m = System([body], hydro=hydro).model("none")
+    assert _output(m, 0, m.x0, "float.heave.force_hydrostatic") == pytest.approx(2e3 * G)
 
 
 def test_system_validation_errors():
