@@ -12,7 +12,7 @@ import pytest
 import xarray as xr
 from conftest import RM3_CAPYTAINE, shared_file
 
-from floatsys.errors import HydroDataError, HydroFileError, MissingHydroFileError
+from floatsys.errors import HydroFileError, MissingHydroFileError
 from floatsys.hydro.data import HydroDataWarning
 from floatsys.io import read_hydro
 from floatsys.io.capytaine import read_capytaine_nc
@@ -26,8 +26,7 @@ FH = "rm3_float.heave"
 def _rm3():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HydroDataWarning)
-        return read_capytaine_nc(shared_file(RM3_CAPYTAINE), added_mass_inf="highest",
-                                 validate=False)
+        return read_capytaine_nc(shared_file(RM3_CAPYTAINE), added_mass_inf="highest")
 
 
 @pytest.fixture(scope="module")
@@ -48,18 +47,19 @@ def test_no_infinite_frequency_raises_unless_asked():
     assert err.value.field == "added_mass_inf"
     assert "added_mass_inf='highest'" in str(err.value)
     with pytest.warns(HydroDataWarning, match="highest frequency, 5.2 rad/s"):
-        h = read_capytaine_nc(shared_file(RM3_CAPYTAINE), added_mass_inf="highest",
-                              validate=False)
+        h = read_capytaine_nc(shared_file(RM3_CAPYTAINE), added_mass_inf="highest")
     np.testing.assert_array_equal(h["added_mass_inf"].values,
                                   h["added_mass"].sel(omega=5.2).values)
 
 
-def test_rm3_matrices_are_asymmetric_beyond_the_validator():
-    # Both Capytaine's and WAMIT's RM3 float have A(1,5) and A(5,1) ~40 % apart.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", HydroDataWarning)
-        with pytest.raises(HydroDataError, match="not symmetric"):
-            read_capytaine_nc(shared_file(RM3_CAPYTAINE), added_mass_inf="highest")
+def test_rm3_asymmetry_is_reported():
+    # Both Capytaine's and WAMIT's RM3 float have A(1,5) and A(5,1) far apart: reported.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        read_capytaine_nc(shared_file(RM3_CAPYTAINE), added_mass_inf="highest")
+    msgs = [str(w.message) for w in caught if issubclass(w.category, HydroDataWarning)]
+    assert any("added_mass is not symmetric: (rm3_float.surge, rm3_float.pitch)" in m
+               for m in msgs)
 
 
 def test_rm3_values_and_dof_mapping(rm3):
@@ -123,14 +123,13 @@ def test_sphere_single_body_nan_rows_dropped_and_depth():
 def test_rho_override_rescales_and_g_override_warns(rm3):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HydroDataWarning)
-        h = read_capytaine_nc(shared_file(RM3_CAPYTAINE), rho=1025.0, added_mass_inf="highest",
-                              validate=False)
+        h = read_capytaine_nc(shared_file(RM3_CAPYTAINE), rho=1025.0, added_mass_inf="highest")
     np.testing.assert_allclose(h["added_mass"].values, 1.025 * rm3["added_mass"].values)
     np.testing.assert_allclose(h["hydrostatic_stiffness"].values,
                                1.025 * rm3["hydrostatic_stiffness"].values)
     with pytest.warns(HydroDataWarning, match="only the hydrostatic stiffness is rescaled"):
         h2 = read_capytaine_nc(shared_file(RM3_CAPYTAINE), g=9.80665,
-                               added_mass_inf="highest", validate=False)
+                               added_mass_inf="highest")
     np.testing.assert_allclose(h2["hydrostatic_stiffness"].values,
                                9.80665 / 9.81 * rm3["hydrostatic_stiffness"].values)
     np.testing.assert_array_equal(h2["added_mass"].values, rm3["added_mass"].values)

@@ -37,16 +37,13 @@ def run(args: argparse.Namespace) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        options = {}
         if args.added_mass_inf is not None:
             if args.file.suffix.lower() != ".nc":
                 raise HydroFileError("--added-mass-inf applies to Capytaine .nc files only",
                                      file=args.file)
-            from floatsys.io.capytaine import read_capytaine_nc
-
-            hydro = read_capytaine_nc(args.file, rho=args.rho, g=args.g,
-                                      added_mass_inf=args.added_mass_inf)
-        else:
-            hydro = read_hydro(args.file, rho=args.rho, g=args.g)
+            options["added_mass_inf"] = args.added_mass_inf
+        hydro = read_hydro(args.file, rho=args.rho, g=args.g, **options)
     print(summary(hydro, [str(w.message) for w in caught]))
     return 0
 

@@ -32,7 +32,11 @@ from floatsys.hydro.data import make_hydro
 
 
 def read_bemio_h5(
-    path: str | PathLike[str], *, rho: float | None = None, g: float | None = None
+    path: str | PathLike[str],
+    *,
+    rho: float | None = None,
+    g: float | None = None,
+    validate: bool = True,
 ) -> xr.Dataset:
     """Read a BEMIO HDF5 file into a HydroData dataset (SI, exp(+i w t)).
 
@@ -45,6 +49,8 @@ def read_bemio_h5(
         ``simulation_parameters/rho``.
     g
         Gravity (m/s^2); defaults to ``simulation_parameters/g``.
+    validate
+        Run :func:`floatsys.hydro.data.validate_hydro` (default True).
 
     Returns
     -------
@@ -70,7 +76,7 @@ def read_bemio_h5(
     except OSError as exc:
         raise HydroFileError(f"cannot open as HDF5 ({exc})", file=p) from exc
     with f:
-        return _read(f, p, rho=rho, g=g)
+        return _read(f, p, rho=rho, g=g, validate=validate)
 
 
 def _get(f: Any, name: str, p: Path) -> np.ndarray:
@@ -105,7 +111,8 @@ def _shape(a: np.ndarray, shape: tuple[int, ...], p: Path, name: str) -> np.ndar
     return a
 
 
-def _read(f: Any, p: Path, *, rho: float | None, g: float | None) -> xr.Dataset:
+def _read(f: Any, p: Path, *, rho: float | None, g: float | None,
+          validate: bool) -> xr.Dataset:
     rho_file = _scalar(f, "simulation_parameters/rho", p)
     g_file = _scalar(f, "simulation_parameters/g", p)
     rho_used = rho if rho is not None else rho_file
@@ -244,4 +251,5 @@ def _read(f: Any, p: Path, *, rho: float | None, g: float | None) -> xr.Dataset:
             "g_file": np.nan if g_file is None else g_file,
             "notes": "; ".join(notes),
         },
+        validate=validate,
     )

@@ -61,9 +61,7 @@ def read_capytaine_nc(
         :class:`HydroFileError`; ``"highest"`` uses the added mass at the highest frequency and
         warns (:class:`HydroDataWarning`) with that frequency.
     validate
-        Run :func:`floatsys.hydro.data.validate_hydro` (default). ``False`` is for files whose
-        BEM matrices are asymmetric beyond its rejection threshold, such as WEC-Sim's RM3 (both
-        Capytaine's and WAMIT's RM3 float have A(1,5) and A(5,1) 40 % apart); NaN frequencies are
+        Run :func:`floatsys.hydro.data.validate_hydro` (default True). NaN frequencies are
         dropped (and reported) either way.
 
     Returns
