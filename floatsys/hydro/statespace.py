@@ -253,9 +253,15 @@ class RadiationFit:
         if g is None:
             return 0.0, 0.0
         lam = np.linalg.eigvalsh(g)
+        top = float(lam[:, -1].max())
+        if omega is None:
+            # a minimum can fall between grid points: resolve each local minimum on a sub-grid
+            w_fine = _refine_minima(w, lam[:, 0])
+            g_fine, _ = self._scaled_hermitian(w_fine)
+            w = np.concatenate([w, w_fine])
+            lam = np.concatenate([lam, np.linalg.eigvalsh(g_fine)])
         lo = lam[:, 0]
         k = int(np.argmin(lo))
-        top = float(lam[:, -1].max())
         return (float(lo[k] / top) if top > 0 else float(lo[k])), float(w[k])
 
     @property
@@ -376,7 +382,7 @@ def assemble(
 
 
 def enforce_passivity(
-    fit: RadiationFit, *, max_iter: int = 50, target: float = 0.0
+    fit: RadiationFit, *, max_iter: int = 50, target: float = 1e-6
 ) -> tuple[RadiationFit, int]:
     """Make a block-structured fit passive by the smallest residue (C) perturbation.
 
@@ -421,23 +427,37 @@ def enforce_passivity(
         q_inv_half[o:o + n, o:o + n] = (vec_q / np.sqrt(lam_q)) @ vec_q.T
     current = fit
     w_grid = fit.passivity_grid()
-    # Re (i w I - A_b)^-1 B_b per pair on the grid: H_ij = C_b . psi (A and B stay fixed)
-    psi = {}
+    modal = {}
     for p, blk in rep.items():
         sl = slice(blk.start, blk.stop)
         lam_b, v_b = np.linalg.eig(fit.A[sl, sl])
-        vb = np.linalg.solve(v_b, fit.B[sl, blk.radiating])
-        psi[p] = ((v_b[None, :, :] * (vb / (1j * w_grid[:, None] - lam_b[None, :]))[:, None, :])
-                  .sum(axis=2).real)
+        modal[p] = (lam_b, v_b, np.linalg.solve(v_b, fit.B[sl, blk.radiating]))
+
+    def psi_of(w: np.ndarray) -> dict:
+        # Re (i w I - A_b)^-1 B_b per pair: H_ij = C_b . psi (A and B stay fixed)
+        return {p: ((v_b[None] * (vb / (1j * w[:, None] - lam_b[None]))[:, None, :])
+                    .sum(axis=2).real) for p, (lam_b, v_b, vb) in modal.items()}
+
+    psi = psi_of(w_grid)
     for it in range(max_iter + 1):
         g, s = current._scaled_hermitian(w_grid)
         if g is None:
             return current, it
         # block models are symmetric (H_ji = H_ij), so H + H^H = 2 Re H is real
+        lam = np.linalg.eigvalsh(g.real)
+        scale = float(lam[:, -1].max())
+        # minima between grid points join the grid, so the constraints see them
+        w_fine = _refine_minima(w_grid, lam[:, 0])
+        g_fine, _ = current._scaled_hermitian(w_fine)
+        lo_fine = np.linalg.eigvalsh(g_fine.real)[:, 0]
+        new = w_fine[lo_fine < target * scale]
+        if new.size:
+            w_grid = np.concatenate([w_grid, new])
+            psi = {p: np.vstack([psi[p], v]) for p, v in psi_of(new).items()}
+            g, s = current._scaled_hermitian(w_grid)
         lam, vec = np.linalg.eigh(g.real)
         lo = lam[:, 0]
-        scale = float(lam[:, -1].max())
-        if lo.min() / scale >= -PASSIVITY_TOL:
+        if min(lo.min(), lo_fine.min()) / scale >= -PASSIVITY_TOL:
             current._margin = None
             return current, it
         if it == max_iter:
@@ -481,6 +501,18 @@ def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
     if abs(r[-1]) < 1e-14:
         raise FitError("passivity enforcement: the linearised constraints are incompatible")
     return -r[:n] / r[-1]
+
+
+def _refine_minima(w: np.ndarray, lo: np.ndarray, limit: int = 100) -> np.ndarray:
+    """Sub-grids (17 points) between the neighbours of the ``limit`` lowest local minima."""
+    order = np.argsort(w)
+    ws, ls = w[order], lo[order]
+    left = np.concatenate([[np.inf], ls[:-1]])
+    right = np.concatenate([ls[1:], [np.inf]])
+    idx = np.flatnonzero((ls <= left) & (ls <= right))
+    idx = idx[np.argsort(ls[idx])[:limit]]
+    pts = [np.linspace(ws[max(k - 1, 0)], ws[min(k + 1, ws.size - 1)], 17)[1:-1] for k in idx]
+    return np.unique(np.concatenate(pts)) if pts else np.zeros(0)
 
 
 def _local_minima(values: np.ndarray, threshold: float, limit: int = 400) -> np.ndarray:
