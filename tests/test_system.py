@@ -464,3 +464,26 @@ def test_body_moved_from_its_bem_position_sees_the_wave_later(excitation):
     for t in (70.0, 73.3, 81.9):
         assert _output(m1, t, m1.x0, name) == pytest.approx(
             _output(m0, t - delay, m0.x0, name), abs=2e-3 * scale)
+
+
+def test_slack_line_catching_a_falling_mass_converges_to_the_exact_max():
+    """A mass drops s0 on a slack line, then the line catches it: lowest point analytic."""
+    mass, k, s0 = 100.0, 1e4, 0.5
+    body = Body("mass", mass=mass, hydrostatics="none", active_dofs=("heave",))
+    line = Tether("line", "mass", (0, 0, 0), None, (0, 0, 10.0), stiffness=k,
+                  natural_length=10.0 + s0)
+    m = System([body], tethers=[line], rho=RHO, g=G).model()
+    delta = mass * G / k  # static stretch
+    e_max = delta + np.sqrt(delta**2 + 2 * s0 * delta)  # energy: free fall s0, then the spring
+    t = np.linspace(0.0, 0.8, 8001)  # past the first bottom (free fall 0.32 s + ~0.2 s)
+    errors = []
+    for eps in (1e-2, 1e-3, 1e-4, 0.0):
+        xs = _integrate(m, t, p=m.parameter_vector({"line.slack_smoothing": eps}))
+        err = abs(xs[0].min() - (-s0 - e_max))
+        errors.append(err)
+        if eps:
+            # extra work of the smooth max ~ k eps^2 ln(e_max / eps) / 2, taken up by the
+            # spring beyond its static force: shift ~ eps^2 ln(e_max/eps) / (2 (e_max - delta))
+            assert err < 2 * eps**2 * np.log(e_max / eps) / (2 * (e_max - delta))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[3] < 1e-7  # exact max(0, T): only the integrator tolerance
