@@ -487,3 +487,27 @@ def test_slack_line_catching_a_falling_mass_converges_to_the_exact_max():
             assert err < 2 * eps**2 * np.log(e_max / eps) / (2 * (e_max - delta))
     assert errors[0] > errors[1] > errors[2]
     assert errors[3] < 1e-7  # exact max(0, T): only the integrator tolerance
+
+
+def test_linearisation_is_the_textbook_mass_and_stiffness():
+    """Jacobian at rest = [[0, I], [-(M + A)^-1 K, -(M + A)^-1 B]] with Newman's K (buoyancy
+    plus the gravity term -m g zG in roll and pitch) and the rigid-body M about the reference
+    point (surge-pitch coupling m zG)."""
+    a_inf = np.diag([300.0, 300.0, 1200.0, 50.0, 50.0, 10.0])
+    body = Body("buoy", mass=2050.0, inertia=np.diag([702.6, 702.6, 588.7]),
+                xG=(0, 0, -0.38), xB=(0, 0, -0.22), S=5.0, S11=1.92, S22=1.92,
+                displacement=2.0, added_mass_inf=a_inf, drag_area=(1.9, 1.9, 4.9),
+                drag_coefficient=(1.0, 1.0, 1.0))
+    m = System([body], rho=RHO, g=G).model()
+    x = ca.SX.sym("x", 12)
+    jac = ca.Function("j", [x], [ca.jacobian(m.ode(0, x, np.zeros(6), m.p0), x)])
+    jac = jac(np.zeros(12)).full()
+    mass = body.mass_matrix() + a_inf
+    k = np.zeros((6, 6))
+    rg, mg = RHO * G, 2050.0 * G
+    k[2, 2] = rg * 5.0
+    k[3, 3] = rg * (1.92 + 2.0 * -0.22) - mg * -0.38
+    k[4, 4] = rg * (1.92 + 2.0 * -0.22) - mg * -0.38
+    np.testing.assert_allclose(jac[:6, 6:], np.eye(6), atol=1e-12)
+    np.testing.assert_allclose(jac[6:, :6], -np.linalg.solve(mass, k), rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(jac[6:, 6:], 0.0, atol=1e-12)  # quadratic drag: no linear term
