@@ -54,6 +54,7 @@ from floatsys.forces import (
     weight,
     wind,
 )
+from floatsys.kinematics import rotation_matrix
 
 RADIATION_MODES = ("state_space", "external", "none")
 EXCITATION_MODES = ("superposition", "irf", "none")
@@ -118,8 +119,10 @@ class ForceContext:
     t
         Time symbol (s).
     position, velocity
-        Per body name: 6-vector displacement from ``x0`` (m, rad) and its rate (global axes;
-        inactive DOFs and fixed bodies are zero).
+        Per body name: 6-vector displacement from ``x0`` (m; roll, pitch, yaw in rad, the
+        Euler angles of :mod:`floatsys.kinematics`) and its rate (inactive DOFs and fixed
+        bodies are zero). Helpers: :meth:`point_position`, :meth:`point_velocity`,
+        :meth:`point_force` for body-fixed points.
     x0
         Per body name: reference position (m, numpy).
     p
@@ -148,6 +151,26 @@ class ForceContext:
     def global_position(self, body: str) -> Any:
         """Global position of a body's reference point (m, 3-vector)."""
         return ca.DM(self.x0[body]) + self.position[body][:3]
+
+    def point_position(self, body: str, point: Sequence[float]) -> Any:
+        """Global position (m) of a body-fixed point (m, body frame), full rotation."""
+        return self.global_position(body) + self.lever(body, point)
+
+    def point_velocity(self, body: str, point: Sequence[float]) -> Any:
+        """Velocity (m/s) of a body-fixed point: ``v + omega x (R p)``."""
+        vel = self.velocity[body]
+        return vel[:3] + ca.cross(vel[3:], self.lever(body, point))
+
+    def lever(self, body: str, point: Sequence[float]) -> Any:
+        """``R p``: a body-fixed point relative to the reference point, in global axes (m)."""
+        pos = self.position[body]
+        rot = rotation_matrix(pos[3], pos[4], pos[5])
+        return ca.mtimes(rot, ca.DM(np.asarray(point, dtype=float).reshape(3, 1)))
+
+    def point_force(self, body: str, point: Sequence[float], force: Any) -> Any:
+        """6-vector of a force (N, global axes) at a body-fixed point: ``[F; (R p) x F]``."""
+        force = ca.vertcat(*[force[i] for i in range(3)])
+        return ca.vertcat(force, ca.cross(self.lever(body, point), force))
 
 
 class OdeModel:
@@ -349,6 +372,14 @@ class System:
                              f"{dup + clash}", owner=self.name, field="tethers")
         for c in (*self.tethers, *self.ptos):
             check_connection_bodies(c, names)
+        for pto in self.ptos:
+            for body, fld in ((pto.body_a, "dof_a"), (pto.body_b, "dof_b")):
+                if body is None or self._body[body].fixed:
+                    continue
+                if getattr(pto, fld) not in self._body[body].active_dofs:
+                    raise ModelError(f"{getattr(pto, fld)!r} is not an active DOF of {body!r} "
+                                     f"({list(self._body[body].active_dofs)})", owner=pto.name,
+                                     field=fld)
         if excitation not in EXCITATION_MODES:
             raise ModelError(f"must be one of {EXCITATION_MODES}, got {excitation!r}",
                              owner=self.name, field="excitation")

@@ -511,3 +511,31 @@ def test_linearisation_is_the_textbook_mass_and_stiffness():
     np.testing.assert_allclose(jac[:6, 6:], np.eye(6), atol=1e-12)
     np.testing.assert_allclose(jac[6:, :6], -np.linalg.solve(mass, k), rtol=1e-10, atol=1e-10)
     np.testing.assert_allclose(jac[6:, 6:], 0.0, atol=1e-12)  # quadratic drag: no linear term
+
+
+def test_user_point_spring_equals_a_zero_length_tether():
+    """k (anchor - P) at a body-fixed point P (user force through the ctx helpers) is a tether
+    of natural length 0 without slack: same 6-vector at any rotated state."""
+    k, point, anchor = 2e3, (0.5, -0.3, -1.0), np.array([4.0, 1.0, -25.0])
+    body = Body("buoy", mass=2050.0, inertia=np.diag([702.6, 702.6, 588.7]), S=5.0,
+                displacement=2.0)
+    line = Tether("line", "buoy", point, None, anchor, stiffness=k, natural_length=0.0,
+                  slack=False)
+    system = System([body], tethers=[line], rho=RHO, g=G)
+    system.add_parameter("spring.k", k, "N/m")
+    system.add_force("spring", lambda ctx: {"buoy": ctx.point_force(
+        "buoy", point, ctx.p["spring.k"] * (ca.DM(anchor) - ctx.point_position("buoy", point)))})
+    m = system.model()
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        x = np.r_[rng.normal(size=3), 0.4 * rng.normal(size=3), rng.normal(size=6)]
+        for dof in ("surge", "sway", "heave", "roll", "pitch", "yaw"):
+            assert _output(m, 0, x, f"buoy.{dof}.force_user:spring") == pytest.approx(
+                _output(m, 0, x, f"buoy.{dof}.force_tether"), rel=1e-10, abs=1e-8)
+
+
+def test_pto_on_an_inactive_dof_is_rejected():
+    body = Body("float", mass=1.0, active_dofs=("surge",))
+    with pytest.raises(ModelError) as err:
+        System([body], ptos=[LinearPTO("pto", "float", "heave")], rho=RHO, g=G)
+    assert (err.value.owner, err.value.field) == ("pto", "dof_a")
