@@ -8,7 +8,7 @@ position of that point in global coordinates). Values are SI (kg, m, m^2, m^3, m
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -135,7 +135,6 @@ class Body:
     active_dofs: Sequence[str] = DOF_NAMES
     hydrostatics: str | None = None
     drag_in_still_water: bool = False
-    inertia_given: bool = field(default=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
         name = self.name
@@ -173,7 +172,6 @@ class Body:
                                  f"{np.array2string(eig, precision=4)} kg m^2)", owner=name,
                                  field="inertia")
             set_(self, "inertia", inertia)
-            set_(self, "inertia_given", True)
         for vec in ("xG", "xB", "x0"):
             set_(self, vec, _vector(name, vec, getattr(self, vec), 3))
         for vec in ("drag_area", "drag_coefficient", "wind_area", "wind_drag_coefficient"):
