@@ -27,6 +27,15 @@ values (changing ``wave.*`` parameters still changes ``eta`` and drag, not the e
 The data's excitation is relative to the wave at the global origin with each body where the
 BEM run put it (``body_origin``); a body whose ``x0`` lies elsewhere horizontally sees the wave
 phase-shifted by ``k (dx cos b + dy sin b)`` (an array of copies of one BEM body).
+
+States are displacements from each body's reference position ``x0`` (translations in m,
+roll/pitch/yaw in rad as the Euler angles of :mod:`floatsys.kinematics`, used with their full
+rotation for tether attachments and the CG lever arm) and their rates. Gravity is counted once,
+in the weight term (its lever arm turns with the body); hydrostatics is buoyancy only (the
+reference formula, or the file's matrix with any gravity part removed). Radiation modes:
+``model("state_space")``, ``model("external")`` (memory integral given as ``f_mem``, for the
+convolution reference path) and ``model("none")`` (no memory force, e.g. free-decay checks
+against ``C / (M + A_inf)``).
 """
 
 from __future__ import annotations
@@ -403,6 +412,12 @@ class System:
         self._models: dict[str, OdeModel] = {}
         self._fit_cache: _Radiation | None = None
         self._check_mass_matrix()
+
+    def __repr__(self) -> str:
+        return (f"System({self.name!r}, bodies={[b.name for b in self.bodies]}, "
+                f"tethers={[t.name for t in self.tethers]}, ptos={[p.name for p in self.ptos]}, "
+                f"wave={type(self.wave).__name__}, excitation={self.excitation!r}, "
+                f"coupling={self.coupling})")
 
     # ------------------------------------------------------------------ set-up helpers
     def _densities(self, rho: float | None, g: float | None) -> tuple[float, float]:
