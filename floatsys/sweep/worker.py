@@ -1,0 +1,284 @@
+"""What runs inside a sweep worker: the per-process system cache and one task.
+
+A worker process keeps the systems it built in a module-level cache keyed by
+``(source token, seed, build overrides)``, so the CasADi system (and its compiled integrator)
+is built once per worker and seed, never per task; parameters change through
+``simulate(parameters=...)``. :data:`BUILD_COUNTS` counts the builds per key so a test can
+prove it.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import os
+import pickle
+import time
+import traceback
+import uuid
+from collections import Counter, OrderedDict
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from floatsys.errors import SweepError
+from floatsys.sweep.grid import Task
+
+#: Systems kept per worker (LRU); enough for a few seeds x wave bands, bounded for long sweeps.
+CACHE_SIZE = 16
+_SYSTEMS: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
+#: Builds per cache key in this process.
+BUILD_COUNTS: Counter[tuple[Any, ...]] = Counter()
+
+
+def build_counts() -> dict[str, int]:
+    """Builds done in this process, ``repr(key) -> count`` (plain types, so Dask can ship it)."""
+    return {repr(k): v for k, v in BUILD_COUNTS.items()}
+
+
+def clear_cache() -> None:
+    """Forget the cached systems and build counts of this process."""
+    _SYSTEMS.clear()
+    BUILD_COUNTS.clear()
+
+
+@dataclass(frozen=True)
+class Source:
+    """How a worker gets the system of a task.
+
+    Attributes
+    ----------
+    kind
+        ``"model"`` (``path`` of a model file with ``build(**overrides)``), ``"builder"``
+        (``builder(seed=...) -> System``) or ``"system"`` (a ready System, one seed only).
+    token
+        Identifies the source in worker caches.
+    """
+
+    kind: str
+    token: str
+    path: str | None = None
+    overrides: tuple[tuple[str, Any], ...] = ()
+    builder: Callable[..., Any] | None = None
+    system: Any = field(default=None, compare=False)
+    payload: bytes | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # a built System holds CasADi SX, which does not pickle: workers rebuild from payload
+        state = dict(self.__dict__)
+        state["system"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def build(self, seed: int, extra: Mapping[str, Any]) -> Any:
+        """A new System for ``seed`` (and the task's build overrides)."""
+        if self.kind == "system":
+            if self.system is not None:
+                return self.system
+            if self.payload is None:
+                raise SweepError("system_or_model: this System cannot be sent to Dask workers "
+                                 "(it had already built its CasADi model); pass a model name "
+                                 "or a builder(seed=...) callable, or scheduler='serial'")
+            return pickle.loads(self.payload)
+        if self.kind == "builder":
+            assert self.builder is not None
+            return self.builder(seed=seed, **extra)
+        from floatsys.models_loader import load_model
+
+        module = load_model(self.path)
+        kwargs = dict(self.overrides)
+        kwargs.update(extra)
+        if _accepts(module.build, "seed"):
+            kwargs["seed"] = seed
+        return module.build(**kwargs)
+
+
+def _accepts(fn: Callable[..., Any], name: str) -> bool:
+    params = inspect.signature(fn).parameters
+    return name in params or any(p.kind is inspect.Parameter.VAR_KEYWORD
+                                 for p in params.values())
+
+
+def model_source(path: str, overrides: Mapping[str, Any]) -> Source:
+    """A source from a model file; the token changes when the file changes."""
+    st = os.stat(path)
+    over = tuple(sorted(overrides.items()))
+    return Source(kind="model", token=f"model:{path}:{st.st_mtime_ns}:{over!r}", path=path,
+                  overrides=over)
+
+
+def builder_source(builder: Callable[..., Any]) -> Source:
+    """A source from a callable ``builder(seed=...) -> System``."""
+    name = getattr(builder, "__qualname__", type(builder).__name__)
+    return Source(kind="builder", token=f"builder:{name}:{uuid.uuid4().hex}", builder=builder)
+
+
+def system_source(system: Any) -> Source:
+    """A source from a ready System (each sweep call gets its own token).
+
+    The System is pickled now, before anything builds its model, so workers can rebuild it; a
+    System whose model is already built only runs serially.
+    """
+    try:
+        payload: bytes | None = pickle.dumps(system)
+    except Exception:
+        payload = None
+    return Source(kind="system", token=f"system:{uuid.uuid4().hex}", system=system,
+                  payload=payload)
+
+
+def get_system(source: Source, seed: int, build: tuple[tuple[str, float], ...] = ()) -> Any:
+    """The cached system of (source, seed, build overrides), built on first use."""
+    key = (source.token, int(seed), build)
+    system = _SYSTEMS.get(key)
+    if system is None:
+        system = source.build(int(seed), dict(build))
+        system.model("state_space")
+        BUILD_COUNTS[key] += 1
+        _SYSTEMS[key] = system
+        while len(_SYSTEMS) > CACHE_SIZE:
+            _SYSTEMS.popitem(last=False)
+    else:
+        _SYSTEMS.move_to_end(key)
+    return system
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Simulation settings shared by every task of a sweep."""
+
+    tf: float
+    dt: float
+    solver: str
+    radiation: str
+    transient: float | None
+    x0: Any = None
+    metrics: Callable[[Any], Mapping[str, float]] | None = None
+    solver_options: tuple[tuple[str, Any], ...] = ()
+
+
+def needed_outputs(model: Any) -> list[str]:
+    """The outputs the default metrics use (fewer outputs make each task cheaper)."""
+    names = {s.name for s in model.outputs}
+    wanted = [s.name.removesuffix("_velocity") for s in model.states
+              if s.name.endswith("_velocity")]
+    for s in model.outputs:
+        if s.name.endswith((".power", ".tension", ".elongation")):
+            wanted.append(s.name)
+    if "eta" in names:
+        wanted.append("eta")
+    return [n for n in dict.fromkeys(wanted) if n in names]
+
+
+def _param(model: Any, parameters: Mapping[str, float], name: str) -> float | None:
+    if name in parameters:
+        return float(parameters[name])
+    names = [s.name for s in model.parameters]
+    return float(model.p0[names.index(name)]) if name in names else None
+
+
+def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transient: float
+                    ) -> dict[str, Any]:
+    """The standard sweep metrics of one run, over ``time >= transient``.
+
+    Returns ``absorbed_power`` (W, all PTOs and tether dampers), ``pto_power`` (per PTO, W),
+    ``tether_damper_power`` (per tether, W), ``max_tension`` (per tether, N), ``rms_motion`` and
+    ``max_motion`` (per free DOF, m or rad, displacement from the reference position) and
+    ``measured_Hs`` (4 std(eta), m).
+    """
+    t = ds["time"].values
+    win = t >= transient - 1e-9 * max(1.0, t[-1])
+    out: dict[str, Any] = {}
+    total = 0.0
+    if "pto_power" in ds:
+        pto = ds["pto_power"].values[win].mean(axis=0)
+        out["pto_power"] = pto.tolist()
+        total += float(pto.sum())
+    if "tether_tension" in ds:
+        tension = ds["tether_tension"].values
+        elong = ds["tether_elongation"].values
+        damper = []
+        for j, name in enumerate(ds["tether"].values):
+            c = _param(model, parameters, f"{name}.damping")
+            k = _param(model, parameters, f"{name}.stiffness")
+            eps = _param(model, parameters, f"{name}.slack_smoothing") or 0.0
+            if c is None or k is None:
+                damper.append(math.nan)  # tabulated laws: no linear damper to evaluate
+                continue
+            # the damper only works while the line is taut; the slack smoothing sets the
+            # tension scale below which the line counts as slack
+            rate = np.gradient(elong[:, j], t)
+            taut = tension[:, j] > k * eps
+            damper.append(float(np.mean((c * rate**2 * taut)[win])))
+        out["tether_damper_power"] = damper
+        out["max_tension"] = tension[win].max(axis=0).tolist()
+        total += float(np.nansum(damper))
+    out["absorbed_power"] = total
+    labels = [s.name.removesuffix("_velocity") for s in model.states
+              if s.name.endswith("_velocity")]
+    rms, peak = [], []
+    for label in labels:
+        body, _, dof = label.rpartition(".")
+        x = ds["position"].sel(body=body, dof=dof).values[win]
+        rms.append(float(np.sqrt(np.mean(x**2))))
+        peak.append(float(np.max(np.abs(x))))
+    out["rms_motion"] = rms
+    out["max_motion"] = peak
+    if "eta" in ds:
+        out["measured_Hs"] = float(4.0 * np.std(ds["eta"].values[win]))
+    return out
+
+
+def run_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
+    """Simulate one task; never raises for a failed simulation (the error is recorded).
+
+    Returns
+    -------
+    dict
+        ``key``, ``index``, ``seed``, ``parameters``, ``status`` (``"ok"`` | ``"failed"``),
+        ``error`` (``""`` when ok), ``metrics`` (plain floats and lists), ``wall_time_s``,
+        ``pid``.
+    """
+    from floatsys.simulate import simulate
+
+    wall0 = time.perf_counter()
+    record: dict[str, Any] = {
+        "key": task.key, "index": list(task.index), "seed": task.seed,
+        "parameters": dict(task.parameters), "build": dict(task.build), "status": "ok",
+        "error": "", "metrics": {}, "pid": os.getpid(),
+    }
+    try:
+        system = get_system(source, task.seed, task.build)
+        model = system.model("state_space" if settings.radiation == "state_space" else "external")
+        params = dict(task.parameters)
+        ds = simulate(system, tf=settings.tf, dt=settings.dt, solver=settings.solver,
+                      radiation=settings.radiation, x0=settings.x0, parameters=params,
+                      outputs="all" if settings.metrics else needed_outputs(model),
+                      solver_options=dict(settings.solver_options) or None)
+        transient = settings.transient
+        if transient is None:  # the wave's own ramp: differs between wave bands / builds
+            transient = float(getattr(system.wave, "ramp_time", 0.0) or 0.0)
+        if transient >= settings.tf:
+            raise SweepError(f"transient: the wave ramp time {transient:g} s is not shorter "
+                             f"than tf = {settings.tf:g} s; pass transient= or a longer tf")
+        metrics = default_metrics(ds, model, params, transient)
+        if settings.metrics is not None:
+            extra = dict(settings.metrics(ds))
+            clash = sorted(set(extra) & set(metrics))
+            if clash:
+                raise SweepError(f"metrics: user metric names clash with the defaults: {clash}")
+            metrics.update({k: float(v) for k, v in extra.items()})
+        bad = [k for k, v in metrics.items() if np.isinf(np.asarray(v, dtype=float)).any()]
+        if bad:
+            raise SweepError(f"metrics {bad} are infinite")
+        record["metrics"] = metrics
+    except Exception as exc:  # every failure is data for the sweep, not a reason to stop it
+        record["status"] = "failed"
+        record["error"] = f"{type(exc).__name__}: {exc}"
+        record["traceback"] = traceback.format_exc(limit=6)
+    record["wall_time_s"] = time.perf_counter() - wall0
+    return record
