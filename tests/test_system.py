@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+import warnings
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -271,9 +274,17 @@ def test_oes_sphere_heave_free_oscillation_without_radiation():
 
 
 def _read_sphere():
+    path = shared_file(OES_SPHERE_OUT)  # skips when the data are absent
+    return _read_sphere_cached(str(path))
+
+
+@functools.lru_cache(maxsize=1)
+def _read_sphere_cached(path: str):
     from floatsys import read_hydro
 
-    return read_hydro(shared_file(OES_SPHERE_OUT), rho=1000.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the file's top-frequency damping noise, reported there
+        return read_hydro(path, rho=1000.0)
 
 
 # --------------------------------------------------------------------------- waves, radiation
@@ -539,3 +550,24 @@ def test_pto_on_an_inactive_dof_is_rejected():
     with pytest.raises(ModelError) as err:
         System([body], ptos=[LinearPTO("pto", "float", "heave")], rho=RHO, g=G)
     assert (err.value.owner, err.value.field) == ("pto", "dof_a")
+
+
+def test_irregular_wave_excitation_and_symbolic_hs():
+    from floatsys.waves import IrregularWave
+
+    hydro = _read_sphere()
+    body = Body.from_hydro(hydro, "sphere", mass=SPHERE_MASS, active_dofs=("heave",))
+    wave = IrregularWave(Hs=2.0, Tp=8.0, n_components=100, seed=4)
+    m = System([body], hydro=hydro, wave=wave).model("none")
+    c = wave.components()
+    w_grid = hydro["omega"].values
+    x3 = hydro["excitation_force"].values[:, 0, 2]
+    x_i = np.interp(c.omega, w_grid, x3.real) + 1j * np.interp(c.omega, w_grid, x3.imag)
+    name = "sphere.heave.force_excitation"
+    for t in (5.0, 50.0, 123.4):
+        expected = wave.ramp(t) * np.sum((x_i * c.amplitude * np.exp(1j * (c.omega * t
+                                                                          + c.phase))).real)
+        got = _output(m, t, m.x0, name)
+        assert got == pytest.approx(float(expected), rel=1e-9, abs=1e-9 * np.abs(x3).max())
+        p = m.parameter_vector({"wave.Hs": 4.0})
+        assert _output(m, t, m.x0, name, p) == pytest.approx(2.0 * got, rel=1e-9)
