@@ -15,7 +15,8 @@ DOF with the impedance ``Z_i(w) = B + i (w (m + A) - C / w)`` (force per velocit
 
 :class:`FrequencyDomainModel` holds the matrices; :meth:`FrequencyDomainModel.from_system`
 builds them for a :class:`floatsys.System` from the same hydro data the time-domain ODE uses
-(so a regular-wave steady state must match :meth:`~FrequencyDomainModel.response`). The
+(so a regular-wave steady state must match :meth:`~FrequencyDomainModel.response`;
+:func:`harmonic_fit` extracts that steady state from a time series). The
 low-level functions take plain arrays. Coefficients between data frequencies are linear
 interpolations of A, B and of Re/Im of F (the time-domain excitation interpolates the same
 way); frequencies outside the data are an error, never an extrapolation.
@@ -215,6 +216,51 @@ def natural_frequency(omega_grid: Any, mass: float, added_mass: Any, stiffness: 
         return stiffness - w**2 * (mass + float(np.interp(w, grid, a)))
 
     return float(brentq(f, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-13))
+
+
+def harmonic_fit(t: Any, y: Any, omega: float, *, periods: float | None = None,
+                 trend: bool = False) -> complex:
+    """Complex amplitude of a steady oscillation by least squares (time convention e^{+iwt}).
+
+    Fits ``y(t) ~ Re(X e^{i w t}) + c0 [+ c1 t]`` over the last ``periods`` periods (all of
+    ``t`` if ``None``); the mean (and, with ``trend``, a linear drift, e.g. of an unmoored
+    surge) is fitted and discarded.
+
+    Parameters
+    ----------
+    t, y
+        Times (s) and samples of one signal, shape (nt,).
+    omega
+        Frequency (rad/s).
+    periods
+        Length of the window, in periods, ending at ``t[-1]``.
+    trend
+        Also fit a linear drift.
+
+    Returns
+    -------
+    complex
+        ``X`` (units of ``y``): ``|X|`` is the amplitude, ``angle(X)`` the phase.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.shape != y.shape or t.ndim != 1:
+        raise ModelError(f"t and y must be 1-D of equal length, got {t.shape} and {y.shape}",
+                         owner=_OWNER, field="y")
+    w = float(_as_omega(omega)[0])
+    sel = np.ones(t.size, dtype=bool)
+    if periods is not None:
+        sel = t >= t[-1] - periods * 2.0 * np.pi / w * (1 + 1e-12)
+    ts = t[sel] - t[-1]
+    cols = [np.cos(w * t[sel]), np.sin(w * t[sel]), np.ones(ts.size)]
+    if trend:
+        cols.append(ts)
+    basis = np.column_stack(cols)
+    if ts.size < basis.shape[1] + 2:
+        raise ModelError(f"only {ts.size} samples in the fitting window", owner=_OWNER,
+                         field="periods")
+    coef = np.linalg.lstsq(basis, y[sel], rcond=None)[0]
+    return complex(coef[0], -coef[1])
 
 
 def gravity_stiffness(mass: float, xG: Sequence[float], g: float) -> np.ndarray:

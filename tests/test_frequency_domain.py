@@ -253,3 +253,17 @@ def test_bad_requests_are_floatsys_errors(sphere_hydro):
                                       stiffness=1e4)])
     with pytest.raises(ModelError, match="tethers"):
         FrequencyDomainModel.from_system(tethered)
+
+
+def test_harmonic_fit_recovers_amplitude_phase_mean_and_drift():
+    w = 0.9
+    t = np.arange(0.0, 100.0, 0.05)
+    x = 0.37 * np.exp(-0.8j)
+    y = (x * np.exp(1j * w * t)).real + 0.2 + 0.01 * t
+    assert fdm.harmonic_fit(t, y, w, periods=3, trend=True) == pytest.approx(x, abs=1e-12)
+    # without the drift term a ramp biases the amplitude: the option matters
+    assert abs(fdm.harmonic_fit(t, y, w, periods=3) - x) > 1e-4
+    with pytest.raises(ModelError):
+        fdm.harmonic_fit(t, y[:-1], w)
+    with pytest.raises(ModelError):
+        fdm.harmonic_fit(t[:3], y[:3], w)
