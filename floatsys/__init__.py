@@ -30,6 +30,8 @@ _EXPORTS: dict[str, str] = {
     "Tether": "floatsys.connections",
     "LinearPTO": "floatsys.connections",
     "System": "floatsys.system",
+    "Signal": "floatsys.system",
+    "OdeModel": "floatsys.system",
     "simulate": "floatsys.simulate",
     "load_results": "floatsys.results",
     "save_results": "floatsys.results",
