@@ -439,53 +439,99 @@ def enforce_passivity(
                     .sum(axis=2).real) for p, (lam_b, v_b, vb) in modal.items()}
 
     psi = psi_of(w_grid)
-    for it in range(max_iter + 1):
-        g, s = current._scaled_hermitian(w_grid)
-        if g is None:
-            return current, it
-        # block models are symmetric (H_ji = H_ij), so H + H^H = 2 Re H is real
-        lam = np.linalg.eigvalsh(g.real)
-        scale = float(lam[:, -1].max())
-        # minima between grid points join the grid, so the constraints see them
-        w_fine = _refine_minima(w_grid, lam[:, 0])
-        g_fine, _ = current._scaled_hermitian(w_fine)
-        lo_fine = np.linalg.eigvalsh(g_fine.real)[:, 0]
-        new = w_fine[lo_fine < target * scale]
-        if new.size:
-            w_grid = np.concatenate([w_grid, new])
-            psi = {p: np.vstack([psi[p], v]) for p, v in psi_of(new).items()}
-            g, s = current._scaled_hermitian(w_grid)
-        lam, vec = np.linalg.eigh(g.real)
-        lo = lam[:, 0]
-        if min(lo.min(), lo_fine.min()) / scale >= -PASSIVITY_TOL:
-            current._margin = None
-            return current, it
-        if it == max_iter:
-            break
-        bad = _local_minima(lo, min(target, -PASSIVITY_TOL) * scale)
-        active = np.flatnonzero(s > 0)
-        rows, rhs = [], []
-        u = np.zeros((bad.size, len(current.dofs)))
-        u[:, active] = vec[bad, :, 0] * s[active][None, :]
-        gmat = np.zeros((bad.size, n_par))
+    nd = len(fit.dofs)
+    cvec = np.zeros(n_par)
+    for p, blk in rep.items():
+        cvec[offsets[p]:offsets[p] + blk.stop - blk.start] = fit.C[blk.influenced,
+                                                                   blk.start:blk.stop]
+    groups = _coupled_groups(nd, pairs)
+
+    def re_h(psi_w: dict, c: np.ndarray) -> np.ndarray:
+        n_w = next(iter(psi_w.values())).shape[0]
+        out = np.zeros((n_w, nd, nd))
         for p in pairs:
             i, j = p
-            weight = u[:, i] * u[:, j] * (2.0 if i == j else 4.0)
-            gmat[:, offsets[p]:offsets[p] + psi[p].shape[1]] = weight[:, None] * psi[p][bad]
-        rows, rhs = gmat, target * scale - lo[bad]
-        dc = q_inv_half @ _least_distance(rows @ q_inv_half, rhs)
-        c_new = current.C.copy()
-        for blk in current.blocks:
-            o = offsets[blk.pair]
-            c_new[blk.influenced, blk.start:blk.stop] += dc[o:o + blk.stop - blk.start]
-        current = replace(current, C=c_new, _margin=None)
-    margin = float(lo.min() / scale)
+            out[:, i, j] = psi_w[p] @ c[offsets[p]:offsets[p] + psi_w[p].shape[1]]
+            out[:, j, i] = out[:, i, j]
+        return out
+
+    # G = 2 Re H (symmetric model), scaled once by its diagonal maxima (dimensionless)
+    d0 = 2.0 * np.einsum("wii->wi", re_h(psi, cvec)).max(axis=0)
+    sc = np.where(d0 > 0, 1.0 / np.sqrt(np.where(d0 > 0, d0, 1.0)), 0.0)
+
+    def group_eigs(psi_w: dict, c: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        g = 2.0 * re_h(psi_w, c) * np.outer(sc, sc)[None]
+        return [(idx, *np.linalg.eigh(g[:, idx][:, :, idx])) for idx in groups]
+
+    lo_min, w_worst = 0.0, 0.0
+    for it in range(max_iter + 1):
+        eig = group_eigs(psi, cvec)
+        scale = max(float(lam[:, -1].max()) for _, lam, _ in eig)
+        # minima between grid points join the grid, so the constraints see them
+        lo_all = np.min(np.stack([lam[:, 0] for _, lam, _ in eig]), axis=0)
+        w_fine = _refine_minima(w_grid, lo_all)
+        if w_fine.size:
+            psi_fine = psi_of(w_fine)
+            lo_fine = np.min(np.stack([lam[:, 0] for _, lam, _ in group_eigs(psi_fine, cvec)]),
+                             axis=0)
+            new = lo_fine < target * scale
+            if np.any(new):
+                w_grid = np.concatenate([w_grid, w_fine[new]])
+                psi = {p: np.vstack([psi[p], v[new]]) for p, v in psi_fine.items()}
+                eig = group_eigs(psi, cvec)
+                lo_all = np.min(np.stack([lam[:, 0] for _, lam, _ in eig]), axis=0)
+        lo_min = float(lo_all.min()) / scale
+        w_worst = float(w_grid[int(np.argmin(lo_all))])
+        if lo_min >= -PASSIVITY_TOL:
+            c_new = current.C.copy()
+            for blk in current.blocks:
+                o = offsets[blk.pair]
+                c_new[blk.influenced, blk.start:blk.stop] = cvec[o:o + blk.stop - blk.start]
+            return replace(current, C=c_new, _margin=None), it
+        if it == max_iter:
+            break
+        rows, rhs = [], []
+        for idx, lam, vec in eig:
+            bad = np.flatnonzero(lam[:, 0] < -PASSIVITY_TOL * scale)
+            if bad.size > 400:
+                bad = bad[np.argsort(lam[bad, 0])[:400]]
+            if bad.size == 0:
+                continue
+            u = np.zeros((bad.size, nd))
+            u[:, idx] = vec[bad, :, 0] * sc[idx][None, :]
+            gmat = np.zeros((bad.size, n_par))
+            for p in pairs:
+                i, j = p
+                weight = u[:, i] * u[:, j] * (2.0 if i == j else 4.0)
+                gmat[:, offsets[p]:offsets[p] + psi[p].shape[1]] = weight[:, None] * psi[p][bad]
+            rows.append(gmat)
+            rhs.append(target * scale - lam[bad, 0])
+        cvec = cvec + q_inv_half @ _least_distance(np.vstack(rows) @ q_inv_half,
+                                                   np.concatenate(rhs))
     raise FitError(
         f"radiation fit is not passive after {max_iter} correction iterations: H + H^H has a "
-        f"negative eigenvalue of {margin:.3g} relative to its largest at "
-        f"w = {w_grid[int(np.argmin(lo))]:.4g} rad/s; raise max_order or tolerance, or pass "
+        f"negative eigenvalue of {lo_min:.3g} relative to its largest at "
+        f"w = {w_worst:.4g} rad/s; raise max_order or tolerance, or pass "
         f"enforce_passivity=False to accept it with a warning"
     )
+
+
+def _coupled_groups(nd: int, pairs: list[tuple[int, int]]) -> list[np.ndarray]:
+    """DOF groups coupled by fitted pairs (G is block diagonal over them)."""
+    parent = list(range(nd))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for i, j in pairs:
+        parent[root(i)] = root(j)
+    members: dict[int, list[int]] = {}
+    for k in {i for p in pairs for i in p}:
+        members.setdefault(root(k), []).append(k)
+    return [np.array(sorted(v)) for v in members.values()]
 
 
 def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -513,16 +559,6 @@ def _refine_minima(w: np.ndarray, lo: np.ndarray, limit: int = 100) -> np.ndarra
     idx = idx[np.argsort(ls[idx])[:limit]]
     pts = [np.linspace(ws[max(k - 1, 0)], ws[min(k + 1, ws.size - 1)], 17)[1:-1] for k in idx]
     return np.unique(np.concatenate(pts)) if pts else np.zeros(0)
-
-
-def _local_minima(values: np.ndarray, threshold: float, limit: int = 400) -> np.ndarray:
-    """Grid points to constrain: every point below threshold (the worst ``limit`` of them)."""
-    idx = np.flatnonzero(values < threshold)
-    if idx.size == 0:
-        return np.array([int(np.argmin(values))])
-    if idx.size > limit:
-        idx = idx[np.argsort(values[idx])[:limit]]
-    return idx
 
 
 def warn_not_passive(fit: RadiationFit) -> None:
