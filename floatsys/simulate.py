@@ -45,6 +45,9 @@ DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-8
 #: Output selections by keyword.
 OUTPUT_SETS = ("all", "motions")
+#: Output times evaluated per call of the mapped output Function (building a map over a
+#: 100 000-point grid costs more than evaluating it).
+OUTPUT_CHUNK = 4096
 #: Relative slack allowed when checking that tf is a whole number of steps.
 _GRID_TOL = 1e-9
 
@@ -197,6 +200,34 @@ def _output_function(model: Any, rows: list[int]) -> ca.Function:
     return ca.Function("outputs", args, [y[rows]])
 
 
+class _Specialised:
+    """An OdeModel view with the parameter values folded into the ODE and output functions.
+
+    The parameters are fixed during a run, so substituting the numbers lets CasADi fold every
+    parameter-only subexpression (e.g. the spectrum amplitudes of 300 wave components, the
+    excitation interpolation) into constants once, instead of at every right-hand-side
+    evaluation. The Functions keep their ``[t, x, u, p(, f_mem)]`` signature; ``p`` is unused.
+    """
+
+    def __init__(self, model: Any, p: np.ndarray) -> None:
+        self._model = model
+        self.x, self.u, self.p, self.f_mem = model.x, model.u, model.p, model.f_mem
+        self.states, self.inputs = model.states, model.inputs
+        self.parameters, self.outputs = model.parameters, model.outputs
+        self.memory_dofs = model.memory_dofs
+        self.memory_velocity_index = model.memory_velocity_index
+        self.ode = self._fold(model.ode, p)
+        self.output = self._fold(model.output, p)
+
+    @staticmethod
+    def _fold(fn: ca.Function, p: np.ndarray) -> ca.Function:
+        args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+        i_p = fn.index_in("p")
+        call = list(args)
+        call[i_p] = ca.DM(p)
+        return ca.Function(fn.name(), args, fn.call(call), fn.name_in(), fn.name_out())
+
+
 class _OutputEvaluator:
     """Evaluates selected outputs over chunks of states, writing into one numpy array."""
 
@@ -212,12 +243,16 @@ class _OutputEvaluator:
         return self._maps[m]
 
     def __call__(self, k0: int, states: Any, *extra: Any) -> None:
-        """Outputs at grid points k0 .. k0 + m - 1 from states (nx, m)."""
+        """Outputs at grid points k0 .. k0 + m - 1 from states (nx, m), DM or numpy."""
         m = states.shape[1]
         pr = self.problem
-        u = pr.u[:, :1] if not pr.varying_inputs else pr.u[:, k0:k0 + m]
-        y = self._map(m)(pr.t[k0:k0 + m][None, :], states, u, pr.p, *extra)
-        self.values[:, k0:k0 + m] = np.asarray(y)
+        for a in range(0, m, OUTPUT_CHUNK):
+            b = min(a + OUTPUT_CHUNK, m)
+            k = k0 + a
+            u = pr.u[:, :1] if not pr.varying_inputs else pr.u[:, k:k + b - a]
+            args = [a_[:, a:b] for a_ in (states, *extra)]
+            y = self._map(b - a)(pr.t[k:k + b - a][None, :], args[0], u, pr.p, *args[1:])
+            self.values[:, k:k + b - a] = np.asarray(y)
 
 
 def _check_finite(values: np.ndarray, t: np.ndarray, names: list[str], solver: str) -> None:
@@ -322,6 +357,7 @@ def simulate(
                       p=_parameter_vector(model, parameters), varying_inputs=varying,
                       progress=progress)
     rows = select_outputs(model, outputs)
+    model = _Specialised(model, problem.p)
     evaluator = _OutputEvaluator(model, rows, problem)
     wall_build = _time.perf_counter()
 

@@ -108,21 +108,23 @@ def test_rm3_needs_its_hydro_path():
 
 
 def test_rm3_regular_wave():
-    """WEC-Sim RM3 regular wave (H 2.5 m, T 8 s): after the 100 s ramp the float heaves
-    ~0.98-1.00 m and the spar ~0.12-0.13 m (WEC-Sim regression runs, README 3.2)."""
+    """WEC-Sim RM3 regular wave (H 2.5 m, T 8 s), body-to-body coupling off as in WEC-Sim:
+    after the 100 s ramp its regression runs give float heave 0.9775-1.0016 m, spar
+    0.1229-0.1251 m (README 3.2) and the MHKiT run a mean PTO power of about 277 kW."""
     path = shared_file(RM3_OUT)
     rm3 = load_model("rm3")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        system = rm3.build(hydro_path=path)
-        uncoupled = rm3.build(hydro_path=path, coupling=False)
+        coupled = rm3.build(hydro_path=path)
+        system = rm3.build(hydro_path=path, coupling=False)
     assert system.body("float").mass == 725_834.0 and system.body("spar").mass == 886_691.0
     assert system.model().p0[system.index("parameter", "pto.damping")] == 1.2e6
-    assert uncoupled.hydro.attrs.get("coupling") == "dropped"
-    ds = simulate(system, tf=200.0, dt=0.1, solver="rk4")
-    late = ds["time"].values > 150.0
+    assert system.hydro.attrs.get("coupling") == "dropped"
+    assert "coupling" not in coupled.hydro.attrs
+    ds = simulate(system, tf=300.0, dt=0.1)
+    late = ds["time"].values > 200.0
     float_amp = 0.5 * np.ptp(ds["position"].sel(body="float", dof="heave").values[late])
     spar_amp = 0.5 * np.ptp(ds["position"].sel(body="spar", dof="heave").values[late])
-    assert float_amp == pytest.approx(0.99, rel=0.05)
-    assert spar_amp == pytest.approx(0.125, rel=0.1)
-    assert ds["pto_power"].values[late].mean() > 0
+    assert 0.9775 * 0.99 < float_amp < 1.0016 * 1.01
+    assert 0.1229 * 0.97 < spar_amp < 0.1251 * 1.03
+    assert ds["pto_power"].values[late].mean() == pytest.approx(277e3, rel=0.05)

@@ -78,6 +78,10 @@ def integrate(
     dae, _ = _shifted_dae(model, nom)
     opts: dict[str, Any] = {"abstol": atol, "reltol": rtol, "max_num_steps": 100_000_000}
     opts.update(options or {})
+    if opts.get("jit"):
+        # compile the right-hand side and its Jacobian (needs a C compiler on PATH)
+        opts.setdefault("compiler", "shell")
+        opts.setdefault("jit_options", {"flags": ["-O2"], "verbose": False})
     dt, n = problem.dt, problem.n_steps
     nx = problem.x0.size
     unscale = ca.diag(ca.DM(nom))
