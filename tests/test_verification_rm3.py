@@ -1,0 +1,138 @@
+"""Verification: WEC-Sim RM3 in its regression sea state (H 2.5 m, T 8 s, PTO 1.2e6 N s/m).
+
+References: ``WEC-Sim/tests/RegressionTests/RegularWaves/regular*/..._org.mat`` (README 2.1,
+3.2): 200 s at dt 0.1 s after a 100 s ramp, heave-only outputs, three radiation variants:
+``regular`` (constant coefficients A(w), B(w) at w = 2 pi / 8: in steady state this IS the
+frequency-domain solution), ``regularCIC`` (convolution, ``cicEndTime`` = 20 s) and
+``regularSS`` (WEC-Sim's state-space fit). WEC-Sim runs them without body-to-body coupling (b2b
+off), so floatsys is compared with them with ``coupling=False``; with the coupling (the
+default) it is compared with the frequency-domain truth of the 12 x 12 data (restricted to the
+two heave DOFs: RM3 in WEC-Sim moves in heave only).
+
+Amplitudes: least squares over the last 3 periods of the 200 s record, for WEC-Sim's curves
+and ours alike (half the peak-to-peak of WEC-Sim's curves gives README's printed values).
+
+Tolerances: against WEC-Sim, 0.5 % of the wave amplitude (6.25 mm; WEC-Sim's own regular and
+CIC variants differ by 3.4 mm in the float); against the frequency domain, the issue's 0.5 %
+of each body's amplitude.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from floatsys.frequency_domain import FrequencyDomainModel, harmonic_fit
+from tests.conftest import RM3_OUT, shared_file
+
+REGRESSION = "WEC-Sim/tests/RegressionTests/RegularWaves/{0}/{0}_org.mat"
+VARIANTS = ("regular", "regularCIC", "regularSS")
+#: README 3.2: float and spar amplitudes after the ramp (half peak-to-peak), 4 decimals
+README_AMPLITUDES = {"regular": (0.9809, 0.1251), "regularCIC": (0.9775, 0.1251),
+                     "regularSS": (1.0016, 0.1229)}
+WAVE_AMPLITUDE = 1.25  # m
+OMEGA = 2 * math.pi / 8.0
+TF, DT = 200.0, 0.1
+BODIES = ("float", "spar")
+WECSIM_TOL = 5e-3 * WAVE_AMPLITUDE
+FD_TOL = 5e-3
+
+
+def wecsim_amplitudes(variant: str) -> tuple[np.ndarray, np.ndarray]:
+    """(least-squares amplitudes, half peak-to-peak) of float and spar heave, last 3 periods."""
+    from scipy.io import loadmat
+
+    mat = loadmat(shared_file(REGRESSION.format(variant)), squeeze_me=True,
+                  struct_as_record=False)
+    fits, halves = [], []
+    for body in mat["output"].bodies:
+        t, z = np.asarray(body.time, float), np.asarray(body.position, float)[:, 2]
+        fits.append(abs(harmonic_fit(t, z, OMEGA, periods=3)))
+        late = t >= t[-1] - 3 * 8.0
+        halves.append(0.5 * np.ptp(z[late]))
+    return np.array(fits), np.array(halves)
+
+
+@pytest.fixture(scope="module")
+def rm3():
+    from floatsys.models_loader import load_model
+
+    module = load_model("rm3")
+    path = shared_file(RM3_OUT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the data's asymmetry/negative-damping notices
+        return {c: module.build(hydro_path=path, coupling=c) for c in (True, False)}
+
+
+def floatsys_amplitudes(system, radiation: str) -> np.ndarray:
+    from floatsys.simulate import simulate
+
+    ds = simulate(system, tf=TF, dt=DT, radiation=radiation,
+                  outputs=[f"{b}.heave" for b in BODIES])
+    return np.array([harmonic_fit(ds["time"].values,
+                                  ds["position"].sel(body=b, dof="heave").values, OMEGA,
+                                  periods=3) for b in BODIES])
+
+
+@pytest.fixture(scope="module")
+def runs(rm3):
+    return {(c, rad): floatsys_amplitudes(rm3[c], rad) for c in (True, False)
+            for rad in ("state_space", "convolution")}
+
+
+def test_regression_files_hold_the_documented_amplitudes():
+    for variant in VARIANTS:
+        _, half = wecsim_amplitudes(variant)
+        np.testing.assert_allclose(half, README_AMPLITUDES[variant], atol=5e-5 + 1e-12)
+
+
+@pytest.mark.parametrize("radiation", ["state_space", "convolution"])
+def test_uncoupled_matches_wecsim_constant_coefficients_and_convolution(rm3, runs, radiation):
+    ours = np.abs(runs[(False, radiation)])
+    for variant in ("regular", "regularCIC"):
+        ref, _ = wecsim_amplitudes(variant)
+        assert np.abs(ours - ref).max() < WECSIM_TOL, (variant, ours, ref)
+    truth = np.abs(FrequencyDomainModel.from_system(rm3[False]).response(OMEGA,
+                                                                          WAVE_AMPLITUDE)[0])
+    np.testing.assert_allclose(ours, truth, rtol=FD_TOL)
+
+
+def test_wecsim_state_space_variant_differs_by_its_fit(rm3, runs):
+    """WEC-Sim's ``regularSS`` float heave is 2 % above the other two variants and the
+    frequency domain. A fit made to BEMIO's acceptance criterion (R^2 of K >= 0.95, order
+    <= 10) instead of floatsys's default moves floatsys's float by more than 1 % the same way:
+    the SS variant differs by its low-order radiation fit, not by the dynamics."""
+    import floatsys
+    from floatsys.system import System
+
+    ss_ref, _ = wecsim_amplitudes("regularSS")
+    ours = np.abs(runs[(False, "state_space")])
+    assert ss_ref[0] - ours[0] > WECSIM_TOL
+    base = rm3[False]
+    rough = floatsys.fit_radiation(base.hydro, dofs=list(base.dofs), tolerance=0.05,
+                                   max_order=10)
+    system = System(base.bodies, hydro=base.hydro, wave=base.wave, ptos=base.ptos,
+                    radiation_fit=rough, coupling=False, name="rm3_rough_fit")
+    rough_float = abs(FrequencyDomainModel.from_system(system, radiation="fit")
+                      .response(OMEGA, WAVE_AMPLITUDE)[0, 0])
+    truth = abs(FrequencyDomainModel.from_system(base).response(OMEGA, WAVE_AMPLITUDE)[0, 0])
+    assert rough_float / truth - 1 > 0.01
+    assert ours[0] / truth - 1 == pytest.approx(0.0, abs=1e-3)
+
+
+@pytest.mark.parametrize("radiation", ["state_space", "convolution"])
+def test_coupled_matches_the_frequency_domain_with_the_12x12_data(rm3, runs, radiation):
+    fd = FrequencyDomainModel.from_system(rm3[True])
+    truth = fd.response(OMEGA, WAVE_AMPLITUDE)[0]
+    ours = runs[(True, radiation)]
+    assert (np.abs(ours - truth) / np.abs(truth)).max() < FD_TOL, (ours, truth)
+
+
+def test_coupling_changes_the_spar_heave_a_lot(runs):
+    coupled = np.abs(runs[(True, "convolution")])
+    uncoupled = np.abs(runs[(False, "convolution")])
+    assert coupled[1] / uncoupled[1] > 1.2
+    assert abs(coupled[0] / uncoupled[0] - 1) < 0.05
