@@ -127,7 +127,14 @@ class RadiationFit:
     @property
     def stable(self) -> bool:
         """True when every eigenvalue of A has a negative real part."""
-        return self.n_states == 0 or bool(np.linalg.eigvals(self.A).real.max() < 0)
+        return self.n_states == 0 or bool(self.eigenvalues().real.max() < 0)
+
+    def eigenvalues(self) -> np.ndarray:
+        """Poles of the model (1/s): eigenvalues of A (block by block when A is blocked)."""
+        if not self.blocks:
+            return np.linalg.eigvals(self.A)
+        return np.concatenate([np.linalg.eigvals(self.A[b.start:b.stop, b.start:b.stop])
+                               for b in self.blocks])
 
     def frequency_response(self, omega: np.ndarray) -> np.ndarray:
         """``H(i w) = C (i w I - A)^-1 B`` ~ ``B(w) + i w (A(w) - A_inf)``, (n_omega, ndof, ndof).
@@ -181,6 +188,16 @@ class RadiationFit:
         nd = len(self.dofs)
         if self.n_states == 0:
             return np.zeros((t.size, nd, nd))
+        if self.blocks:
+            out = np.zeros((t.size, nd, nd))
+            for blk in self.blocks:
+                sl = slice(blk.start, blk.stop)
+                lam_b, v_b = np.linalg.eig(self.A[sl, sl])
+                weights = (self.C[blk.influenced, sl] @ v_b) * np.linalg.solve(
+                    v_b, self.B[sl, blk.radiating])
+                out[:, blk.influenced, blk.radiating] += (
+                    np.exp(lam_b[None, :] * t[:, None]) @ weights).real
+            return out
         lam, v = np.linalg.eig(self.A)
         if np.linalg.cond(v) < 1e8:
             cv = self.C @ v
@@ -280,7 +297,7 @@ class RadiationFit:
         """Frequencies (rad/s) of the default passivity check."""
         if self.n_states == 0:
             return np.array([0.0])
-        lam = np.linalg.eigvals(self.A)
+        lam = self.eigenvalues()
         mag = np.abs(lam)
         lo, hi = max(mag.min(), 1e-6) * 1e-3, mag.max() * 1e2
         grid = np.geomspace(lo, hi, PASSIVITY_GRID_POINTS)
@@ -382,14 +399,18 @@ def assemble(
 
 
 def enforce_passivity(
-    fit: RadiationFit, *, max_iter: int = 50, target: float = 1e-6
+    fit: RadiationFit, *, max_iter: int = 50, overshoot: float = 0.1
 ) -> tuple[RadiationFit, int]:
     """Make a block-structured fit passive by the smallest residue (C) perturbation.
 
-    At each iteration the local minima of ``lambda_min(S (H + H^H) S)`` below ``target`` give
-    linear constraints ``u^T S Re H(w; C + dC) S u >= target`` (u: the eigenvector); the
-    perturbation minimises ``sum_pairs ||dK_pair||^2_L2 / ||K_pair||^2_L2`` subject to them
-    (the L2 norms are exact through each block's controllability Gramian). Poles are kept.
+    ``G = H + H^H = 2 Re H`` is block diagonal over the groups of coupled DOFs and linear in
+    the residues (the C entries). At each iteration, every frequency of the check grid (refined
+    around the minima) where a group's scaled ``lambda_min`` is negative gives a linear
+    constraint ``u^T S G(w; C + dC) S u >= -overshoot * lambda_min`` (u: its eigenvector, S the
+    fixed diagonal scaling); the perturbation minimises
+    ``sum_pairs ||dK_pair||^2_L2 / ||K_pair||^2_L2`` subject to them (the L2 norms are exact
+    through each block's controllability Gramian), a least-distance problem solved by NNLS.
+    Poles are kept.
 
     Returns
     -------
@@ -474,7 +495,7 @@ def enforce_passivity(
             psi_fine = psi_of(w_fine)
             lo_fine = np.min(np.stack([lam[:, 0] for _, lam, _ in group_eigs(psi_fine, cvec)]),
                              axis=0)
-            new = lo_fine < target * scale
+            new = lo_fine < -PASSIVITY_TOL * scale
             if np.any(new):
                 w_grid = np.concatenate([w_grid, w_fine[new]])
                 psi = {p: np.vstack([psi[p], v[new]]) for p, v in psi_fine.items()}
@@ -505,7 +526,9 @@ def enforce_passivity(
                 weight = u[:, i] * u[:, j] * (2.0 if i == j else 4.0)
                 gmat[:, offsets[p]:offsets[p] + psi[p].shape[1]] = weight[:, None] * psi[p][bad]
             rows.append(gmat)
-            rhs.append(target * scale - lam[bad, 0])
+            # aim past zero by a fraction of the violation itself (scale-free, so a tiny
+            # violation far above w_max does not force a large high-frequency correction)
+            rhs.append(-(1.0 + overshoot) * lam[bad, 0])
         cvec = cvec + q_inv_half @ _least_distance(np.vstack(rows) @ q_inv_half,
                                                    np.concatenate(rhs))
     raise FitError(

@@ -1,0 +1,89 @@
+"""Benchmark of the radiation state-space fit on the real hydro files.
+
+Run from the repository root::
+
+    python benchmarks/bench_fit.py [--max-order N] [--tolerance T]
+
+Prints one row per case: pairs fitted, total states, worst R² of K(t), B(w) and A(w) - A_inf
+over the fitted pairs, the passivity margin and the fit time (wall clock, one run, reading the
+file excluded). Cases whose file is absent are listed as skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared" / "data"
+
+CASES = [
+    ("OES sphere (.out)",
+     SHARED / "WEC-Sim_Applications/_Common_Input_Files/Sphere/hydroData/sphere.out", 1000.0),
+    ("RM3 (.out)", SHARED / "WEC-Sim/examples/BEMIO/WAMIT/RM3/rm3.out", 1000.0),
+    ("IEA-15 semi (.out)", SHARED / "IEA-15-240-RWT/OpenFAST/IEA-15-240-RWT-UMaineSemi/HydroData/"
+     "IEA-15-240-RWT-UMaineSemi_1stOrder.out.wamit", None),
+    ("buoy (wamit_results)", REPO / "wamit_results/buoy/buoy.1", None),
+]
+
+
+def _read(path: Path, rho: float | None):
+    """read_hydro; data that validate_hydro rejects (asymmetric BEM output) are read without
+    validation, and that is said in the table."""
+    from floatsys.errors import HydroDataError
+    from floatsys.io.dispatch import read_hydro
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return read_hydro(path, rho=rho), ""
+        except HydroDataError as exc:
+            from floatsys.io.wamit import read_wamit_numeric, read_wamit_out
+
+            reader = read_wamit_out if ".out" in path.name else read_wamit_numeric
+            return reader(path, rho=rho, validate=False), f"unvalidated: {str(exc)[-60:]}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--max-order", type=int, default=10)
+    parser.add_argument("--tolerance", type=float, default=1e-3)
+    args = parser.parse_args(argv)
+    from floatsys.hydro.prony import fit_radiation
+
+    header = (f"{'case':<22s} {'dofs':>4s} {'pairs':>5s} {'states':>6s} {'min R2_K':>9s} "
+              f"{'min R2_B':>9s} {'min R2_A':>9s} {'passivity':>10s} {'fit s':>7s}  notes")
+    print(f"max_order={args.max_order}, tolerance={args.tolerance:g} (1 - R2 of K)")
+    print(header)
+    print("-" * len(header))
+    for name, path, rho in CASES:
+        if not path.exists():
+            print(f"{name:<22s} skipped: {path} not present")
+            continue
+        hydro, note = _read(path, rho)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            start = time.perf_counter()
+            fit = fit_radiation(hydro, tolerance=args.tolerance, max_order=args.max_order)
+            elapsed = time.perf_counter() - start
+        rep = fit.report
+        fitted = ~rep["skipped"].values
+        upper = np.triu(np.ones_like(fitted, dtype=bool))
+        pairs = int((fitted & upper).sum())
+        not_met = int(((~rep["converged"].values) & fitted & upper).sum())
+        worst = {k: float(np.nanmin(rep[k].values[fitted])) for k in ("r2_K", "r2_B", "r2_A")}
+        notes = [n for n in (note, f"{not_met} pairs below tolerance" if not_met else "",
+                             f"{len(caught)} warnings" if caught else "") if n]
+        print(f"{name:<22s} {len(fit.dofs):4d} {pairs:5d} {fit.n_states:6d} "
+              f"{worst['r2_K']:9.5f} {worst['r2_B']:9.5f} {worst['r2_A']:9.4f} "
+              f"{fit.passivity_margin:10.2e} {elapsed:7.2f}  {'; '.join(notes)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
