@@ -107,6 +107,17 @@ def test_fit_radiation_reproduces_synthetic_data_and_skips_negligible_pairs():
     assert fit.n_states == orders[0, 0] + orders[2, 2] + orders[4, 4] + 2 * orders[0, 4]
 
 
+def test_joint_refit_matches_time_and_frequency_data():
+    hydro = synthetic_hydro(np.linspace(0.02, 30, 1500), {(2, 2): physical_kernel()})
+    fit = fit_radiation(hydro, tolerance=1e-6, refit="joint")
+    rep = fit.report.sel(influenced_dof="b.heave", radiating_dof="b.heave")
+    # exact rational data: only the band limit of the IRF (B above 30 rad/s) is missing
+    assert float(rep["r2_K"]) > 1 - 1e-6
+    assert float(rep["r2_B"]) > 1 - 1e-5 and float(rep["r2_A"]) > 1 - 1e-5
+    with pytest.raises(FitError, match="refit"):
+        fit_radiation(hydro, refit="frequency")
+
+
 def test_bad_arguments_are_errors():
     hydro = synthetic_hydro(np.linspace(0.1, 10, 100), {(2, 2): physical_kernel()})
     with pytest.raises(FitError, match="unknown DOFs"):

@@ -128,7 +128,9 @@ def test_fit_without_enforcement_warns_when_not_passive(monkeypatch):
     monkeypatch.setattr(prony, "assemble", lambda dofs, pairs: _non_passive())
     hydro = synthetic_hydro(np.linspace(0.02, 30, 300), {(2, 2): physical_kernel()})
     with pytest.warns(PassivityWarning, match="NOT passive"):
-        prony.fit_radiation(hydro, dofs=["b.heave"], enforce_passivity=False)
+        fit = prony.fit_radiation(hydro, dofs=["b.heave"], enforce_passivity=False)
+    assert not bool(fit.report["passive"][0, 0])
+    assert fit.report.attrs["passivity_margin"] < 0
 
 
 def test_report_table_lists_pairs_and_model_figures():
@@ -137,7 +139,7 @@ def test_report_table_lists_pairs_and_model_figures():
     table = fit.report_table()
     assert "b.heave" in table and "passivity margin" in table and "states: " in table
     rep = fit.report
-    for name in ("order", "r2_K", "r2_B", "r2_A", "stable", "skipped", "converged"):
+    for name in ("order", "r2_K", "r2_B", "r2_A", "stable", "passive", "skipped", "converged"):
         assert name in rep
     assert rep.attrs["n_states"] == fit.n_states
     assert rep.attrs["fit_time"] > 0

@@ -42,6 +42,8 @@ from floatsys.hydro.statespace import (
 
 #: |K| envelope below this fraction of the pair's peak ends the automatic fit window.
 DECAY_FRACTION = 1e-3
+#: A pair's block of Re H may dip this far below zero (relative) and count as passive.
+PAIR_PASSIVITY_TOL = 1e-9
 #: Upper bound of the number of samples of one pair's K(t).
 MAX_SAMPLES = 400
 
@@ -428,6 +430,27 @@ def fit_radiation(
     return model.with_report(report)
 
 
+def _pair_passivity(model: RadiationFit, pairs: list[tuple[int, int]]) -> np.ndarray:
+    """Per pair: 2 Re H_ii >= 0, or the 2x2 block [[ii, ij], [ij, jj]] of 2 Re H is PSD."""
+    nd = len(model.dofs)
+    out = np.ones((nd, nd), dtype=bool)
+    if model.n_states == 0:
+        return out
+    w = model.passivity_grid()
+    g = model.frequency_response(w).real
+    diag = np.einsum("wii->wi", g)
+    top = np.maximum(diag.max(axis=0), 1e-300)
+    for i, j in pairs:
+        if i == j:
+            ok = diag[:, i].min() >= -PAIR_PASSIVITY_TOL * top[i]
+        else:
+            sc = 1.0 / np.sqrt(np.array([top[i], top[j]]))
+            sub = g[:, [i, j]][:, :, [i, j]] * np.outer(sc, sc)[None]
+            ok = np.linalg.eigvalsh(sub)[:, 0].min() >= -PAIR_PASSIVITY_TOL
+        out[i, j] = out[j, i] = bool(ok)
+    return out
+
+
 def _rescore(
     fits: dict[tuple[int, int], PairFit],
     model: RadiationFit,
@@ -470,6 +493,7 @@ def _report(
             stable[a, b] = bool(np.all(f.poles.real < 0))
             converged[a, b] = f.converged
             reflected[a, b] = f.reflected
+    passive = _pair_passivity(model, list(fits))
     pair = ("influenced_dof", "radiating_dof")
     ds = xr.Dataset(
         {
@@ -478,6 +502,8 @@ def _report(
             "r2_B": (pair, r2["r2_B"], {"long_name": "R² of B(w) at the data frequencies"}),
             "r2_A": (pair, r2["r2_A"], {"long_name": "R² of A(w) - A_inf at the data frequencies"}),
             "stable": (pair, stable),
+            "passive": (pair, passive, {"long_name": "Re of the pair's 1x1 or 2x2 block of H "
+                                        "is positive semi-definite"}),
             "skipped": (pair, skipped, {"long_name": "negligible pair, not fitted"}),
             "converged": (pair, converged, {"long_name": "tolerance met"}),
             "reflected_poles": (pair, reflected, {"long_name": "unstable poles reflected"}),

@@ -83,7 +83,7 @@ def modal_realisation(
     return a, np.array(b_rows).reshape(-1, 1), np.array(c_vals).reshape(1, -1)
 
 
-@dataclass
+@dataclass(eq=False)
 class RadiationFit:
     """Assembled MIMO radiation state space (see the module docstring for the contract).
 
@@ -595,11 +595,17 @@ def warn_not_passive(fit: RadiationFit) -> None:
     )
 
 
+def _yes(report: xr.Dataset, name: str, a: int, b: int) -> str:
+    if name not in report:
+        return "-"
+    return "yes" if bool(report[name].values[a, b]) else "NO"
+
+
 def report_table(report: xr.Dataset) -> str:
     """Format a fit report Dataset (per pair: order, R² of K, B, A; stable; skipped)."""
     lines = [
         f"{'influenced':>16s} {'radiating':>16s} {'order':>5s} {'R2_K':>9s} {'R2_B':>9s} "
-        f"{'R2_A':>9s} {'stable':>6s} {'met':>4s}"
+        f"{'R2_A':>9s} {'stable':>6s} {'passive':>7s} {'met':>4s}"
     ]
     dofs_i = [str(v) for v in report["influenced_dof"].values]
     dofs_j = [str(v) for v in report["radiating_dof"].values]
@@ -616,6 +622,7 @@ def report_table(report: xr.Dataset) -> str:
                 f"{report['r2_K'].values[a, b]:9.6f} {report['r2_B'].values[a, b]:9.6f} "
                 f"{report['r2_A'].values[a, b]:9.6f} "
                 f"{'yes' if report['stable'].values[a, b] else 'NO':>6s} "
+                f"{_yes(report, 'passive', a, b):>7s} "
                 f"{'yes' if report['converged'].values[a, b] else 'no':>4s}"
             )
     at = report.attrs
