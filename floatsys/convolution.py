@@ -105,7 +105,9 @@ def _step_function(model: Any, dt: float, k0: np.ndarray) -> ca.Function:
     k3 = model.ode(t + dt / 2, x3, u, p, mu(x3, 0.5, 1))
     x4 = x + dt * k3
     k4 = model.ode(t + dt, x4, u, p, mu(x4, 1.0, 2))
-    return ca.Function("rk4_memory_step", [w], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    # cse: stages 2 and 3 share their time, so their time-only terms are evaluated once
+    return ca.Function("rk4_memory_step", [w],
+                       [ca.cse(x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))])
 
 
 def integrate(

@@ -225,7 +225,9 @@ class _Specialised:
         i_p = fn.index_in("p")
         call = list(args)
         call[i_p] = ca.DM(p)
-        return ca.Function(fn.name(), args, fn.call(call), fn.name_in(), fn.name_out())
+        # cse: the system builds some terms more than once (e.g. wave kinematics per force)
+        out = [ca.cse(e) for e in fn.call(call)]
+        return ca.Function(fn.name(), args, out, fn.name_in(), fn.name_out())
 
 
 class _OutputEvaluator:

@@ -8,6 +8,7 @@ DESIGN.md section 8) and reused for every chunk. Inputs are held over each step.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -37,7 +38,9 @@ def rk4_step_function(model: Any, dt: float, substeps: int = 1) -> ca.Function:
         k4 = model.ode(tk + h, xk + h * k3, u, p)
         xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         tk = tk + h
-    return ca.Function("rk4_step", [x, t, u, p], [xk])
+    # stages 2 and 3 share their time: cse evaluates the time-only terms (excitation of every
+    # wave component) once for both
+    return ca.Function("rk4_step", [x, t, u, p], [ca.cse(xk)])
 
 
 def integrate(
@@ -67,21 +70,20 @@ def integrate(
     if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
         raise ModelError(f"must be a positive integer, got {substeps!r}", owner="rk4",
                          field="substeps")
+    t_setup = time.perf_counter()
     step = rk4_step_function(model, problem.dt, int(substeps))
+    if jit:
+        # compile the step once; every chunk length reuses it through mapaccum
+        step = ca.Function("rk4_step_jit", step.sx_in(), step.call(step.sx_in()),
+                           {"jit": True, "compiler": "shell",
+                            "jit_options": {"flags": ["-O1"], "verbose": False}})
+    setup = time.perf_counter() - t_setup
     n = problem.n_steps
-    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}} if jit else {}
     funcs: dict[int, ca.Function] = {}
 
     def chunk_fn(m: int) -> ca.Function:
         if m not in funcs:
-            acc = step.mapaccum("rk4_chunk", m)
-            if jit:
-                xs = ca.MX.sym("x", problem.x0.size)
-                ts = ca.MX.sym("t", 1, m)
-                us = ca.MX.sym("u", problem.u.shape[0], m)
-                ps = ca.MX.sym("p", problem.p.size)
-                acc = ca.Function("rk4_chunk_jit", [xs, ts, us, ps], [acc(xs, ts, us, ps)], opts)
-            funcs[m] = acc
+            funcs[m] = step.mapaccum("rk4_chunk", m)
         return funcs[m]
 
     bar = progress_bar(n, problem.progress, "rk4")
@@ -104,4 +106,5 @@ def integrate(
             bar.update(m)
     finally:
         bar.close()
-    problem.stats.update({"n_steps": n * int(substeps), "substeps": int(substeps)})
+    problem.stats.update({"n_steps": n * int(substeps), "substeps": int(substeps),
+                          "setup_time_s": setup})

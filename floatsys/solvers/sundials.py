@@ -14,6 +14,7 @@ one C++ loop). With constant inputs the whole grid is one call.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -95,10 +96,15 @@ def integrate(
     per_bar = max(1, math.ceil(n / PROGRESS_CHUNKS)) if problem.progress else n
     built: dict[int, ca.Function] = {}
 
+    setup = 0.0
+
     def integrator(m: int) -> ca.Function:
+        nonlocal setup
         if m not in built:
+            t_setup = time.perf_counter()
             built[m] = ca.integrator(f"{method}_{m}", method, dae, 0.0,
                                      dt * np.arange(1, m + 1), opts)
+            setup += time.perf_counter() - t_setup
         return built[m]
 
     mapped: dict[int, ca.Function] = {}
@@ -141,4 +147,5 @@ def integrate(
         bar.close()
     if problem.varying_inputs:
         stats = {"restarts": n}
+    stats["setup_time_s"] = setup
     problem.stats.update(stats)

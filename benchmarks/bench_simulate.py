@@ -1,0 +1,155 @@
+"""Wall time of every simulation path, side by side, in one run (one table).
+
+Cases: the single-body and two-body examples (600 s regular wave) and a 3-hour sea state for
+one body (regular, and irregular with 300 components). Paths: cvodes (BDF, the default),
+cvodes with Adams, idas, rk4 (fixed step, mapaccum chunks) and the convolution reference
+(RK4 + direct memory integral). All at dt = 0.1 s, outputs "motions" (positions, velocities,
+accelerations, eta) unless the path name says "all outputs". Model building and the radiation
+fit are done before timing (they are cached per system); the times are ``simulate`` calls.
+
+Accuracy column: RMS over the run of (heave - heave of the convolution path) divided by the
+RMS heave of the convolution path, for the first body ("matched accuracy": state space and
+convolution integrate the same equations, the difference is the fit error plus the O(dt^2)
+of the convolution trapezoid).
+
+The bodies use ``wamit_results/buoy`` when present (``floatsys bem``); without it the
+one-body cases use the OES Task 10 sphere from ../shared/data (surge, heave, pitch), and the
+two-body case is skipped.
+
+Run: ``python benchmarks/bench_simulate.py`` (``--quick`` for 1/10 of the durations).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+SHARED = Path(os.environ.get("FLOATSYS_SHARED_DATA", REPO.parent / "shared" / "data"))
+SPHERE = SHARED / "WEC-Sim_Applications/_Common_Input_Files/Sphere/hydroData/sphere.out"
+
+PATHS: list[tuple[str, dict[str, Any]]] = [
+    ("cvodes (default)", {"solver": "cvodes"}),
+    ("cvodes, all outputs", {"solver": "cvodes", "outputs": "all"}),
+    ("cvodes adams", {"solver": "cvodes",
+                      "solver_options": {"linear_multistep_method": "adams"}}),
+    ("cvodes jit", {"solver": "cvodes", "solver_options": {"jit": True}}),
+    ("idas", {"solver": "idas"}),
+    ("rk4", {"solver": "rk4"}),
+    ("rk4 jit", {"solver": "rk4", "solver_options": {"jit": True}}),
+    ("convolution", {"radiation": "convolution"}),
+]
+
+
+def _buoy_available() -> bool:
+    return (REPO / "wamit_results" / "buoy" / "buoy.1").exists()
+
+
+def _sphere(wave: Any) -> Any:
+    import floatsys
+    from floatsys.bodies import Body
+    from floatsys.system import System
+
+    hydro = floatsys.read_hydro(SPHERE, rho=1000.0)
+    body = Body.from_hydro(hydro, "sphere", mass="equilibrium",
+                           inertia=np.diag([2.0e7, 2.0e7, 2.0e7]),
+                           active_dofs=("surge", "heave", "pitch"))
+    return System([body], hydro=hydro, wave=wave, name="OES sphere")
+
+
+def _cases(scale: float) -> list[tuple[str, float, Callable[[], Any]]]:
+    from floatsys.models_loader import load_model
+    from floatsys.waves import IrregularWave, RegularWave
+
+    three_h = 10800.0 * scale
+    short = 600.0 * scale
+    cases: list[tuple[str, float, Callable[[], Any]]] = []
+    if _buoy_available():
+        single, two = load_model("single_body"), load_model("two_body")
+        cases += [
+            ("single_body 600 s regular", short, lambda: single.build()),
+            ("two_body 600 s regular", short, lambda: two.build()),
+            ("single_body 3 h regular", three_h, lambda: single.build()),
+            ("single_body 3 h irregular (300)", three_h,
+             lambda: single.build(wave="irregular", Hs=2.0, Tp=8.0)),
+        ]
+    else:
+        wave_r = RegularWave(amplitude=1.0, period=8.0)
+        wave_i = IrregularWave(Hs=2.5, Tp=8.0, spectrum="pm", n_components=300, seed=1)
+        cases += [
+            ("sphere 600 s regular", short, lambda: _sphere(wave_r)),
+            ("sphere 3 h regular", three_h, lambda: _sphere(wave_r)),
+            ("sphere 3 h irregular (300)", three_h, lambda: _sphere(wave_i)),
+        ]
+    return cases
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(a**2)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="1/10 of the durations")
+    parser.add_argument("--dt", type=float, default=0.1)
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore")
+    from floatsys.simulate import simulate
+
+    scale = 0.1 if args.quick else 1.0
+    rows = []
+    for case, tf, factory in _cases(scale):
+        system = factory()
+        t_build = time.perf_counter()
+        system.model("state_space")
+        system.model("external")
+        t_build = time.perf_counter() - t_build
+        x0 = getattr(system, "run_defaults", {}).get("x0")
+        results = {}
+        for name, opts in PATHS:
+            opts = {"outputs": "motions", **opts}
+            t0 = time.perf_counter()
+            ds = simulate(system, tf=tf, dt=args.dt, x0=x0, **opts)
+            wall = time.perf_counter() - t0
+            results[name] = (ds, wall)
+        conv_ds, conv_wall = results["convolution"]
+        body = str(conv_ds["body"].values[0])
+        ref = conv_ds["position"].sel(body=body, dof="heave").values
+        for name, (ds, wall) in results.items():
+            heave = ds["position"].sel(body=body, dof="heave").values
+            rows.append((case, name, wall, tf / wall, float(np.abs(heave).max()),
+                         100 * _rms(heave - ref) / max(_rms(ref), 1e-300), conv_wall / wall,
+                         ds.attrs.get("stats_nsteps", ds.attrs.get("stats_n_steps", "")),
+                         t_build))
+
+    print(f"floatsys simulate benchmark (dt = {args.dt:g} s, load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
+    head = (f"{'case':34s} {'path':22s} {'wall s':>8s} {'RTF':>8s} {'max heave':>9s} "
+            f"{'rms vs conv %':>13s} {'x conv':>7s} {'steps':>7s}")
+    print(head)
+    print("-" * len(head))
+    last = None
+    for case, name, wall, rtf, hmax, err, speed, steps, t_build in rows:
+        if case != last and last is not None:
+            print()
+        label = case if case != last else ""
+        if case != last:
+            label = f"{case} (build {t_build:.2f} s)"
+        last = case
+        print(f"{label:34s} {name:22s} {wall:8.3f} {rtf:8.0f} {hmax:9.4f} {err:13.4f} "
+              f"{speed:7.1f} {steps!s:>7s}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
