@@ -14,7 +14,11 @@ from floatsys.errors import FMUError
 
 #: flags the FMU is built with; -fvisibility=hidden keeps every symbol but the FMI entry points
 #: private, so two FMUs loaded into one process cannot clash
-CFLAGS = ("-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=gnu99")
+CFLAGS = ("-O2", "-fPIC", "-fvisibility=hidden", "-std=gnu99")
+#: the CasADi-generated file is straight-line code whose size grows with the wave components
+#: (irregular seas: tens of thousands of statements); -O1 compiles it in about 2/3 of the time
+#: of -O2 for the same speed of these expressions
+GENERATED_CFLAGS = ("-O1", "-fPIC", "-fvisibility=hidden", "-std=gnu99")
 
 
 def platform_dirs(fmi_version: str) -> tuple[str, str]:
@@ -39,8 +43,23 @@ def compiler() -> list[str]:
     raise FMUError("no C compiler found: install gcc or clang, or set CC")
 
 
-def compile_library(sources: list[Path], include_dir: Path, output: Path) -> Path:
+def compile_library(sources: list[Path], include_dir: Path, output: Path, objdir: Path, *,
+                    generated: tuple[str, ...] = ()) -> Path:
     """Compile ``sources`` into the shared library ``output``.
+
+    Parameters
+    ----------
+    sources
+        C files.
+    include_dir
+        Folder of the headers.
+    output
+        The shared library to write.
+    objdir
+        Folder for the object files.
+    generated
+        Names of the machine-generated files among ``sources`` (compiled with
+        ``GENERATED_CFLAGS``).
 
     Raises
     ------
@@ -48,12 +67,21 @@ def compile_library(sources: list[Path], include_dir: Path, output: Path) -> Pat
         With the compiler's messages when compilation fails.
     """
     output.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [*compiler(), *CFLAGS, f"-I{include_dir}", "-o", str(output),
-           *(str(s) for s in sources), "-lm"]
+    objdir.mkdir(parents=True, exist_ok=True)
+    objects = []
+    for src in sources:
+        flags = GENERATED_CFLAGS if src.name in generated else CFLAGS
+        obj = objdir / (src.stem + ".o")
+        _run([*compiler(), *flags, f"-I{include_dir}", "-c", str(src), "-o", str(obj)])
+        objects.append(str(obj))
+    _run([*compiler(), "-shared", "-fvisibility=hidden", "-o", str(output), *objects, "-lm"])
+    return output
+
+
+def _run(cmd: list[str]) -> None:
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise FMUError(f"C compilation failed ({' '.join(cmd)}):\n{proc.stderr.strip()}")
-    return output
 
 
 def pack(root: Path, fmu_path: Path) -> Path:

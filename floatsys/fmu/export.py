@@ -54,8 +54,8 @@ def export_fmu(
     *,
     fmi_version: str = "2.0",
     solver: str = "rosenbrock",
-    rtol: float = 1e-6,
-    atol: float = 1e-8,
+    rtol: float = 1e-7,
+    atol: float = 1e-9,
     rk4_step: float = 0.01,
     model_identifier: str | None = None,
     build_dir: str | Path | None = None,
@@ -89,8 +89,9 @@ def export_fmu(
     model_identifier
         C identifier of the FMU (file names of the binary); default: from ``system.name``.
     build_dir
-        Where the sources and binary are built; default ``fmu_build/<identifier>-fmi<N>`` in
-        the current directory.
+        Build folder: ``fmu/`` (replaced) holds the tree that is zipped (sources,
+        binary, modelDescription.xml), ``obj/`` (replaced) the object files. Default
+        ``fmu_build/<identifier>-fmi<N>`` in the current directory.
     stop_time, step_size
         The ``DefaultExperiment`` of the modelDescription, s; default: the system's
         ``run_defaults`` tf and dt (else 100 s and 0.1 s).
@@ -126,9 +127,11 @@ def export_fmu(
         raise FMUError(f"model_identifier {ident!r} is not a C identifier")
     tag = "fmi2" if fmi_version == "2.0" else "fmi3"
     root = Path(build_dir) if build_dir is not None else Path("fmu_build") / f"{ident}-{tag}"
-    if root.exists():
-        shutil.rmtree(root)
-    src = root / "sources"
+    tree = root / "fmu"  # what goes into the archive
+    for sub in (tree, root / "obj"):  # only what an earlier export made there
+        if sub.exists():
+            shutil.rmtree(sub)
+    src = tree / "sources"
     run = dict(getattr(system, "run_defaults", None) or {})
     x0 = model.initial_state(run["x0"]) if run.get("x0") and hasattr(model, "initial_state") \
         else None
@@ -140,7 +143,8 @@ def export_fmu(
     digest.update(f"{__version__} {fmi_version}".encode())
     guid = "{" + str(uuid.uuid5(_NAMESPACE, digest.hexdigest())) + "}"
     (src / "fsys_model.h").write_text(
-        codegen.model_header(layout, guid=guid, model_identifier=ident)
+        codegen.model_header(layout, guid=guid, model_identifier=ident,
+                             order=codegen.elimination_order(model))
     )
     templates = resources.files("floatsys.fmu") / "templates"
     for fname in (*TEMPLATES, WRAPPER[fmi_version]):
@@ -152,7 +156,8 @@ def export_fmu(
 
     plat, suffix = build.platform_dirs(fmi_version)
     build.compile_library([src / f for f in c_files], src,
-                          root / "binaries" / plat / f"{ident}{suffix}")
+                          tree / "binaries" / plat / f"{ident}{suffix}", root / "obj",
+                          generated=(f"{codegen.CASADI_STEM}.c",))
     desc = model_description.Description(
         model_name=name, model_identifier=ident, guid=guid,
         description=f"floatsys model {name}: floating bodies in waves (one CasADi ODE)",
@@ -168,5 +173,5 @@ def export_fmu(
         (src / "buildDescription.xml").write_text(
             model_description.fmi3_build_description(ident, c_files)
         )
-    (root / "modelDescription.xml").write_text(xml)
-    return build.pack(root, Path(path))
+    (tree / "modelDescription.xml").write_text(xml)
+    return build.pack(tree, Path(path))

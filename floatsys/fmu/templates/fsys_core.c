@@ -260,38 +260,75 @@ int fsys_reset(fsys_core *c) {
 
 /* ---------------------------------------------------------------- linear algebra */
 
-/* LU with partial pivoting of the row-major n x n matrix a, in place. Returns 0 or 1 (singular). */
-static int lu_factor(double *a, int *piv, int n) {
+/* LU with threshold partial pivoting of the row-major n x n matrix a, in place; returns 1 if
+ * singular. The matrix is the Rosenbrock matrix in the fill-reducing order fsys_perm (made at
+ * export): the update of each row only touches the nonzero columns of the pivot row, and the
+ * nonzeros of the factors are indexed (c->lidx / c->uidx) so the solves skip the zeros too.
+ * The sparse structure of a multibody Jacobian (q' = v, radiation blocks) so costs little. */
+static int lu_factor(fsys_core *c, int n) {
+    double *a = c->G;
+    int *piv = c->piv, *cols = c->cols;
     for (int k = 0; k < n; ++k) {
         int p = k;
         double big = fabs(a[k * n + k]);
         for (int i = k + 1; i < n; ++i)
             if (fabs(a[i * n + k]) > big) { big = fabs(a[i * n + k]); p = i; }
+        /* keep the diagonal pivot, and so the ordering's sparsity, unless it is more than 10
+         * times smaller than the largest candidate (threshold pivoting, as sparse LU codes do) */
+        if (fabs(a[k * n + k]) >= 0.1 * big) p = k;
+        big = fabs(a[p * n + k]);
         piv[k] = p;
         if (big == 0.0 || !isfinite(big)) return 1;
         if (p != k)
             for (int j = 0; j < n; ++j) {
                 double tmp = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = tmp;
             }
+        int m = 0;
+        for (int j = k + 1; j < n; ++j)
+            if (a[k * n + j] != 0.0) cols[m++] = j;
+        const double inv = 1.0 / a[k * n + k];
         for (int i = k + 1; i < n; ++i) {
-            double l = a[i * n + k] / a[k * n + k];
+            double l = a[i * n + k];
+            if (l == 0.0) continue;
+            l *= inv;
             a[i * n + k] = l;
-            for (int j = k + 1; j < n; ++j) a[i * n + j] -= l * a[k * n + j];
+            for (int q = 0; q < m; ++q) a[i * n + cols[q]] -= l * a[k * n + cols[q]];
         }
     }
+    int ml = 0, mu = 0;
+    for (int k = 0; k < n; ++k) {
+        c->lstart[k] = ml;
+        c->ustart[k] = mu;
+        for (int i = k + 1; i < n; ++i)
+            if (a[i * n + k] != 0.0) c->lidx[ml++] = i;
+        for (int j = k + 1; j < n; ++j)
+            if (a[k * n + j] != 0.0) c->uidx[mu++] = j;
+    }
+    c->lstart[n] = ml;
+    c->ustart[n] = mu;
     return 0;
 }
 
-static void lu_solve(const double *a, const int *piv, double *b, int n) {
+/* solve with the factors of lu_factor; b in the natural state order */
+static void lu_solve(fsys_core *c, double *b, int n) {
+    const double *a = c->G;
+    double *w = c->lw;
+    for (int i = 0; i < n; ++i) w[i] = b[fsys_perm[i]];
+    /* all row interchanges first: lu_factor swapped whole rows, multipliers included */
+    for (int k = 0; k < n; ++k)
+        if (c->piv[k] != k) { double tmp = w[k]; w[k] = w[c->piv[k]]; w[c->piv[k]] = tmp; }
     for (int k = 0; k < n; ++k) {
-        if (piv[k] != k) { double tmp = b[k]; b[k] = b[piv[k]]; b[piv[k]] = tmp; }
-        for (int i = k + 1; i < n; ++i) b[i] -= a[i * n + k] * b[k];
+        const double wk = w[k];
+        if (wk != 0.0)
+            for (int q = c->lstart[k]; q < c->lstart[k + 1]; ++q)
+                w[c->lidx[q]] -= a[c->lidx[q] * n + k] * wk;
     }
     for (int i = n - 1; i >= 0; --i) {
-        double s = b[i];
-        for (int j = i + 1; j < n; ++j) s -= a[i * n + j] * b[j];
-        b[i] = s / a[i * n + i];
+        double s = w[i];
+        for (int q = c->ustart[i]; q < c->ustart[i + 1]; ++q) s -= a[i * n + c->uidx[q]] * w[c->uidx[q]];
+        w[i] = s / a[i * n + i];
     }
+    for (int i = 0; i < n; ++i) b[fsys_perm[i]] = w[i];
 }
 
 /* ---------------------------------------------------------------- solvers */
@@ -374,10 +411,10 @@ static int rosenbrock(fsys_core *c, double t_end) {
                                     "stiff or not smooth for rtol = %g, atol = %g", t, h,
                                  c->d.rtol, c->d.atol);
             double hg = 1.0 / (h * ros_g);
-            for (int i = 0; i < n; ++i)
+            for (int i = 0; i < n; ++i) /* permuted; J is column-major */
                 for (int j = 0; j < n; ++j)
-                    c->G[i * n + j] = (i == j ? hg : 0.0) - c->J[i + j * n]; /* J is column-major */
-            if (lu_factor(c->G, c->piv, n)) { h *= 0.5; reject_last = 1; continue; }
+                    c->G[i * n + j] = (i == j ? hg : 0.0) - c->J[fsys_perm[i] + fsys_perm[j] * n];
+            if (lu_factor(c, n)) { h *= 0.5; reject_last = 1; continue; }
             int ok = 1;
             for (int s = 0; s < RS && ok; ++s) {
                 int base = s * (s - 1) / 2;
@@ -397,7 +434,7 @@ static int rosenbrock(fsys_core *c, double t_end) {
                 }
                 if (ros_gamma[s] != 0.0)
                     for (int i = 0; i < n; ++i) k[i] += h * ros_gamma[s] * c->ft[i];
-                lu_solve(c->G, c->piv, k, n);
+                lu_solve(c, k, n);
             }
             double err = INFINITY;
             if (ok) {
