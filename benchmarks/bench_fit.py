@@ -7,9 +7,18 @@ Run from the repository root::
 Prints one row per case: pairs fitted, total states, worst R² of K(t), B(w) and A(w) - A_inf
 over the fitted pairs, the passivity margin and the fit time (wall clock, one run, reading the
 file excluded). Cases whose file is absent are listed as skipped.
+
+BLAS runs single-threaded unless OPENBLAS_NUM_THREADS / OMP_NUM_THREADS are set: the fit is a
+sequence of small dense problems, and on a shared, loaded machine OpenBLAS threads contend
+(measured here: IEA-15 0.44 s single-threaded vs 3-13 s with the default thread count).
 """
 
 from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse
 import sys

@@ -245,11 +245,7 @@ def fit_pair(
     h_data = b_data + 1j * omega * a_data
     k_norm = np.linalg.norm(k) / np.sqrt(k.size)
     h_norm = np.linalg.norm(h_data) / np.sqrt(max(h_data.size, 1))
-    for order in range(1, min(max_order, v.shape[1] - 1) + 1):
-        p_raw = _poles_from_v(v, dt, order)
-        poles, reflected = _clean_poles(p_raw, dt)
-        if poles.size == 0:
-            continue
+    def solve(poles: np.ndarray) -> np.ndarray:
         phi = _basis(poles, t)
         if refit == "joint" and h_norm > 0:
             phw = _basis_freq(poles, omega)
@@ -261,22 +257,59 @@ def fit_pair(
                                   h_data.imag / h_norm / np.sqrt(omega.size)])
         else:
             lhs, rhs = phi, k
-        coef = (_lstsq_equality(lhs, rhs, _physical_constraints(poles)) if zero_dc
+        return (_lstsq_equality(lhs, rhs, _physical_constraints(poles)) if zero_dc
                 else np.linalg.lstsq(lhs, rhs, rcond=None)[0])
+
+    def candidate(poles: np.ndarray, reflected: int) -> PairFit:
+        coef = solve(poles)
         h_fit = _basis_freq(poles, omega) @ coef
-        r2_k = _r2(k, phi @ coef)
-        r2_b = _r2(b_data, h_fit.real)
-        r2_a = _r2(a_data, h_fit.imag / omega)
-        converged = (1 - r2_k) <= tolerance
+        r2_k = _r2(k, _basis(poles, t) @ coef)
         ps, rs = _residues(poles, coef)
-        cand = PairFit(ps, rs, int(ps.size), r2_k, r2_b, r2_a, converged, reflected, k.size)
-        if converged:
+        return PairFit(ps, rs, int(ps.size), r2_k, _r2(b_data, h_fit.real),
+                       _r2(a_data, h_fit.imag / omega), (1 - r2_k) <= tolerance, reflected,
+                       k.size)
+
+    n_max = v.shape[1] - 1
+    for order in range(1, min(max_order, n_max) + 1):
+        poles, reflected = _clean_poles(_poles_from_v(v, dt, order), dt)
+        cands = [candidate(poles, reflected)] if poles.size else []
+        if 2 * order <= n_max:
+            # over-fit with twice the order, keep the poles that carry most of the energy
+            # (|r|^2 / 2|Re p|, the L2 norm of each mode): better for kernels with long ringing
+            # (multi-column semis) than the first `order` singular directions alone
+            wide, refl_wide = _clean_poles(_poles_from_v(v, dt, 2 * order), dt)
+            if wide.size:
+                chosen = _most_energetic(wide, solve(wide), order)
+                if chosen.size:
+                    cands.append(candidate(chosen, refl_wide))
+        if not cands:
+            continue
+        cand = max(cands, key=lambda c: c.r2_k)
+        if cand.converged:
             return cand
         if best is None or _score(cand) < _score(best):
             best = cand
     if best is None:
         raise FitError("matrix pencil found no stable pole for this impulse response")
     return best
+
+
+def _most_energetic(poles: np.ndarray, coef: np.ndarray, order: int) -> np.ndarray:
+    """The conjugate-closed subset of at most ``order`` poles with the largest mode energies."""
+    ps, rs = _residues(poles, coef)
+    energy = np.abs(rs) ** 2 / (2.0 * np.abs(ps.real))
+    kept: list[complex] = []
+    count = 0
+    for idx in np.argsort(-energy):
+        p = ps[idx]
+        if p.imag < 0:
+            continue
+        m = 1 if p.imag == 0 else 2
+        if count + m <= order:
+            kept.append(p)
+            count += m
+    arr = np.array(kept, dtype=complex)
+    return np.concatenate([arr, np.conj(arr[arr.imag > 0])])
 
 
 def _score(f: PairFit) -> float:
