@@ -95,12 +95,12 @@ def test_iea15_our_fit_vs_hydrodyn_fit_in_the_frequency_domain():
     """Both fits against the data H = B + i w (A - A_inf): ours must be at least as close.
 
     SS_Fitting (FDI) spent 14 states on the surge column of this multi-column semi, whose surge
-    damping is jagged (column interference), so our fit is allowed max_order=24 here.
+    damping is jagged (column interference), so our fit is allowed max_order=14 here.
     """
     hydro = _iea_hydro()
     body = str(hydro["body"].values[0])
     ss = read_ss(shared_file(IEA15_SS), body_names=[body])
-    fit = fit_radiation(hydro, max_order=24)
+    fit = fit_radiation(hydro, max_order=14)
     assert fit.is_passive and fit.stable
     w = hydro["omega"].values
     b = hydro["radiation_damping"].values
