@@ -214,3 +214,13 @@ def test_simulation_errors_are_floatsys_errors(sphere):
     with pytest.raises(SimulationError) as err, np.errstate(all="ignore"):
         simulate(sphere, tf=2000.0, dt=20.0, solver="rk4")
     assert isinstance(err.value, FloatsysError)
+
+
+def test_progress_bar_chunks_give_the_same_answer(sphere, capsys):
+    """With a progress bar the adaptive solver restarts at ~50 chunk boundaries; the answer
+    stays within the solver tolerance of the single-call run."""
+    one = simulate(sphere, tf=60.0, dt=0.05, rtol=1e-9, atol=1e-10, outputs="motions")
+    bar = simulate(sphere, tf=60.0, dt=0.05, rtol=1e-9, atol=1e-10, outputs="motions",
+                   progress=True)
+    assert np.abs(_heave(bar) - _heave(one)).max() < 1e-7
+    assert "cvodes" in capsys.readouterr().err
