@@ -10,7 +10,7 @@ from conftest import IEA15_NUMERIC, IEA15_SS, shared_file
 from test_irf import physical_kernel, synthetic_hydro
 
 from floatsys.errors import HydroFileError, MissingHydroFileError
-from floatsys.hydro.prony import fit_radiation
+from floatsys.hydro.prony import FitWarning, fit_radiation
 from floatsys.io.openfast_ss import read_ss, write_ss
 
 
@@ -100,7 +100,8 @@ def test_iea15_our_fit_vs_hydrodyn_fit_in_the_frequency_domain():
     hydro = _iea_hydro()
     body = str(hydro["body"].values[0])
     ss = read_ss(shared_file(IEA15_SS), body_names=[body])
-    fit = fit_radiation(hydro, max_order=14)
+    with pytest.warns(FitWarning, match="surge"):  # the surge kernel rings beyond order 14
+        fit = fit_radiation(hydro, max_order=14)
     assert fit.is_passive and fit.stable
     w = hydro["omega"].values
     b = hydro["radiation_damping"].values
