@@ -87,6 +87,24 @@ def test_iea15_sign_and_units_against_the_wamit_data():
         assert 0.8 < ratio < 1.2
 
 
+def test_iea15_impulse_response_is_minus_k_of_the_data():
+    """HydroDyn's C_ss e^{At} B is -K(t): after read_ss, impulse_response ~ K from B(w)."""
+    from floatsys.hydro.irf import radiation_irf
+
+    hydro = _iea_hydro()
+    ss = read_ss(shared_file(IEA15_SS), body_names=[str(hydro["body"].values[0])])
+    t = np.linspace(0.0, 60.0, 601)
+    k_data = radiation_irf(hydro, t).values
+    k_ss = ss.impulse_response(t)
+    for i in range(6):
+        assert k_ss[0, i, i] > 0  # the sign: K(0) = (2/pi) int B dw > 0
+        # same shape; the level near t = 0 differs by up to ~25 % (pitch) because FDI fits only
+        # the band w <= 5 rad/s and K(0) depends on the damping above it
+        assert np.corrcoef(k_ss[:, i, i], k_data[:, i, i])[0, 1] > 0.98
+        err = np.abs(k_ss[:, i, i] - k_data[:, i, i]).max() / np.abs(k_data[:, i, i]).max()
+        assert err < 0.3, (i, err)
+
+
 def _rms_error(h: np.ndarray, ref: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.abs(h - ref) ** 2) / np.mean(np.abs(ref) ** 2)))
 
