@@ -115,7 +115,10 @@ def fmi2_model_description(layout: Layout, d: Description) -> str:
     _experiment(root, d)
     mv = ET.SubElement(root, "ModelVariables")
     index: dict[int, int] = {}
-    for k, v in enumerate(layout.variables, start=1):
+    # FMI 2.0 does not need the independent variable, and FMI Library (libcosim's parser)
+    # wrongly asks for a start value on it: leave it out (value reference 0 still reads time)
+    variables = [v for v in layout.variables if v.kind != "time"]
+    for k, v in enumerate(variables, start=1):
         index[v.vr] = k
         el = ET.SubElement(mv, "ScalarVariable", _common_attrs(v))
         if v.type == "Integer":
@@ -138,12 +141,12 @@ def fmi2_model_description(layout: Layout, d: Description) -> str:
         if v.start is not None:
             attrs["start"] = _num(float(v.start))
         ET.SubElement(el, "Real", attrs)
-    for el, v in zip(mv, layout.variables, strict=True):
+    for el, v in zip(mv, variables, strict=True):
         if v.derivative_of is not None:
             el[0].set("derivative", str(index[v.derivative_of]))
     ms = ET.SubElement(root, "ModelStructure")
     outs = ET.SubElement(ms, "Outputs")
-    for v in layout.variables:
+    for v in variables:
         if v.causality == "output":
             ET.SubElement(outs, "Unknown", index=str(index[v.vr]))
     ders = ET.SubElement(ms, "Derivatives")
