@@ -347,7 +347,8 @@ def fit_radiation(
         below 1e-3 of its peak (+20 %), at most pi / dw (beyond, the finite frequency step
         aliases K).
     dt
-        Sample interval of K(t) (s). Default ``max(pi / (4 w_max), t_end / 400)``.
+        Sample interval of K(t) (s). Default ``max(pi / (4 w_max), t_end / 400)``, at most
+        ``pi / (2 w_max)`` (then the automatic window is 400 samples long).
     method
         ``"matrix_pencil"`` (the only method).
     skip_threshold
@@ -366,8 +367,10 @@ def fit_radiation(
     -------
     RadiationFit
         With ``report``: Dataset over (influenced_dof, radiating_dof) of ``order``, ``r2_K``,
-        ``r2_B``, ``r2_A``, ``stable``, ``skipped``, ``converged``; attrs ``n_states``,
-        ``passivity_margin``, ``fit_time`` (s), ``tolerance``, ``irf_report``.
+        ``r2_B``, ``r2_A``, ``stable``, ``passive``, ``skipped``, ``converged``,
+        ``reflected_poles``, ``t_fit`` (s, length of the fitted K window); attrs ``n_states``,
+        ``passivity_margin``, ``passivity_iterations``, ``fit_time`` (s), ``tolerance``,
+        ``dt`` (s), ``damping_asymmetry_max``, ``irf_report`` (what was done to the data).
     """
     start_clock = time.perf_counter()
     if method != "matrix_pencil":
@@ -395,6 +398,10 @@ def fit_radiation(
     t_long_end = t_cap if t_end is None else t_end
     if dt is None:
         dt = max(np.pi / (4.0 * w_max), t_long_end / MAX_SAMPLES)
+        if dt > np.pi / (2.0 * w_max) and t_end is None:
+            # keep the sampling Nyquist frequency above 2 w_max: shorten the window instead
+            dt = np.pi / (2.0 * w_max)
+            t_long_end = MAX_SAMPLES * dt
     elif dt <= 0:
         raise FitError(f"fit_radiation: dt={dt!r} must be positive (s)")
     t_long = dt * np.arange(int(np.floor(t_long_end / dt)) + 1)
@@ -458,6 +465,12 @@ def fit_radiation(
     if iterations:
         _rescore(fits, model, k_all, dt, w, b_all, a_all)
     report = _report(dofs, fits, skipped, model, tolerance, iterations, irf)
+    report["t_fit"] = (("influenced_dof", "radiating_dof"),
+                       np.array([[fits[(min(a, b), max(a, b))].n_samples * dt
+                                  if (min(a, b), max(a, b)) in fits else 0.0
+                                  for b in range(nd)] for a in range(nd)]),
+                       {"units": "s", "long_name": "length of the fitted K(t) window"})
+    report.attrs["dt"] = dt
     report.attrs["damping_asymmetry_max"] = asymmetry
     report.attrs["fit_time"] = time.perf_counter() - start_clock
     return model.with_report(report)

@@ -485,6 +485,7 @@ def enforce_passivity(
         return [(idx, *np.linalg.eigh(g[:, idx][:, :, idx])) for idx in groups]
 
     lo_min, w_worst = 0.0, 0.0
+    exit_tol = 0.1 * PASSIVITY_TOL  # stricter than is_passive, so the result passes the check
     for it in range(max_iter + 1):
         eig = group_eigs(psi, cvec)
         scale = max(float(lam[:, -1].max()) for _, lam, _ in eig)
@@ -495,7 +496,7 @@ def enforce_passivity(
             psi_fine = psi_of(w_fine)
             lo_fine = np.min(np.stack([lam[:, 0] for _, lam, _ in group_eigs(psi_fine, cvec)]),
                              axis=0)
-            new = lo_fine < -PASSIVITY_TOL * scale
+            new = lo_fine < -exit_tol * scale
             if np.any(new):
                 w_grid = np.concatenate([w_grid, w_fine[new]])
                 psi = {p: np.vstack([psi[p], v[new]]) for p, v in psi_fine.items()}
@@ -503,7 +504,7 @@ def enforce_passivity(
                 lo_all = np.min(np.stack([lam[:, 0] for _, lam, _ in eig]), axis=0)
         lo_min = float(lo_all.min()) / scale
         w_worst = float(w_grid[int(np.argmin(lo_all))])
-        if lo_min >= -PASSIVITY_TOL:
+        if lo_min >= -exit_tol:
             c_new = current.C.copy()
             for blk in current.blocks:
                 o = offsets[blk.pair]
@@ -513,7 +514,7 @@ def enforce_passivity(
             break
         rows, rhs = [], []
         for idx, lam, vec in eig:
-            bad = np.flatnonzero(lam[:, 0] < -PASSIVITY_TOL * scale)
+            bad = np.flatnonzero(lam[:, 0] < -exit_tol * scale)
             if bad.size > 400:
                 bad = bad[np.argsort(lam[bad, 0])[:400]]
             if bad.size == 0:
