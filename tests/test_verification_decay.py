@@ -130,3 +130,40 @@ def test_decay_period_is_near_the_natural_period(sphere, decays):
     down = np.nonzero((z[:-1] > 0) & (z[1:] <= 0))[0]
     t0 = t[down] + z[down] / (z[down] - z[down + 1]) * (t[1] - t[0])
     assert t0[1] - t0[0] == pytest.approx(tn, rel=0.02)
+
+
+def _print_table() -> None:  # pragma: no cover
+    """The report figures: ``python -m tests.test_verification_decay``."""
+    import floatsys
+    from floatsys.bodies import Body
+    from floatsys.simulate import simulate
+    from floatsys.system import System
+
+    t, curves = read_decay_reference(shared_file(DECAY_REF))
+    lin = linear_codes(curves)
+    mean, s = spread(lin)
+    print(f"linear codes {sorted(lin)}: spread (RMS deviation from their mean) {s:.4f} m")
+    for name, c in lin.items():
+        print(f"  {name:18s} RMS from the mean {np.sqrt(np.mean((c - mean) ** 2)):.4f} m")
+    for name in ("Marin (NLin)", "NREL (CFD)"):
+        rms = np.sqrt(np.mean((curves[name] - mean) ** 2))
+        print(f"  {name:18s} RMS from the mean {rms:.4f} m")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = floatsys.read_hydro(shared_file(OES_SPHERE_OUT), rho=1000.0)
+    system = System([Body.from_hydro(hydro, "sphere", mass=MASS, active_dofs=("heave",))],
+                    hydro=hydro)
+    hc = np.loadtxt(shared_file(DECAY_HC), skiprows=1)
+    print(f"  {'HydroChrono':18s} RMS from the mean "
+          f"{np.sqrt(np.mean((np.interp(t, hc[:, 0], hc[:, 1] - CG_Z) - mean) ** 2)):.4f} m")
+    for rad in ("state_space", "convolution"):
+        ds = simulate(system, tf=40.0, dt=0.01, radiation=rad, x0={"sphere.heave": 1.0},
+                      outputs=["sphere.heave"])
+        ours = np.interp(t, ds["time"].values, _heave(ds))
+        shifted = np.interp(t - 0.01, ds["time"].values, _heave(ds))
+        print(f"floatsys {rad:12s} RMS from the mean {np.sqrt(np.mean((ours - mean) ** 2)):.4f} m"
+              f" (time column shifted 0.01 s: {np.sqrt(np.mean((shifted - mean) ** 2)):.4f} m)")
+
+
+if __name__ == "__main__":
+    _print_table()

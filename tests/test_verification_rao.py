@@ -164,3 +164,30 @@ def test_surge_and_pitch_are_really_coupled(hydro, coupled_fit):
         radiation_damping=fd.radiation_damping * keep, excitation=fd.excitation,
         wave_direction=fd.wave_direction).rao(1.2)[0]
     assert abs(full[2] - decoupled[2]) > 0.2 * abs(full[2])
+
+
+def _print_table() -> None:  # pragma: no cover
+    """The report table: ``python -m tests.test_verification_rao``."""
+    import floatsys
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        data = floatsys.read_hydro(shared_file(OES_SPHERE_OUT), rho=1000.0)
+    cases = (("heave", ("heave",), HEAVE_OMEGAS), ("surge/heave/pitch", COUPLED_DOFS,
+                                                    COUPLED_OMEGAS))
+    print(f"{'case':18s} {'T s':>6s} {'DOF':6s} {'|X| FD':>9s} {'|X| SS':>9s} {'|X| conv':>9s} "
+          f"{'err SS':>8s} {'err conv':>8s}")
+    for name, dofs, omegas in cases:
+        fit = floatsys.fit_radiation(data, dofs=[f"sphere.{d}" for d in dofs], tolerance=1e-5,
+                                     max_order=12)
+        for omega in omegas:
+            r = compare(data, fit, omega, dofs)
+            for i, dof in enumerate(dofs):
+                tr = r["truth"][i]
+                print(f"{name:18s} {2 * math.pi / omega:6.3f} {dof:6s} {abs(tr):9.5f} "
+                      f"{abs(r['state_space'][i]):9.5f} {abs(r['convolution'][i]):9.5f} "
+                      f"{_rel(r['state_space'][i], tr):8.1e} {_rel(r['convolution'][i], tr):8.1e}")
+
+
+if __name__ == "__main__":
+    _print_table()

@@ -136,3 +136,30 @@ def test_coupling_changes_the_spar_heave_a_lot(runs):
     uncoupled = np.abs(runs[(False, "convolution")])
     assert coupled[1] / uncoupled[1] > 1.2
     assert abs(coupled[0] / uncoupled[0] - 1) < 0.05
+
+
+def _print_table() -> None:  # pragma: no cover
+    """The report table: ``python -m tests.test_verification_rm3``."""
+    from floatsys.models_loader import load_model
+
+    module = load_model("rm3")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        systems = {c: module.build(hydro_path=shared_file(RM3_OUT), coupling=c)
+                   for c in (False, True)}
+    print(f"{'source':34s} {'float m':>8s} {'spar m':>8s}")
+    for v in VARIANTS:
+        fit, half = wecsim_amplitudes(v)
+        print(f"{'WEC-Sim ' + v + ' (LSQ / half p2p)':34s} {fit[0]:8.4f} {fit[1]:8.4f}"
+              f"   ({half[0]:.4f} / {half[1]:.4f})")
+    for c, system in systems.items():
+        tag = "coupled" if c else "uncoupled"
+        fd = np.abs(FrequencyDomainModel.from_system(system).response(OMEGA, WAVE_AMPLITUDE)[0])
+        print(f"{'frequency domain, ' + tag:34s} {fd[0]:8.4f} {fd[1]:8.4f}")
+        for rad in ("state_space", "convolution"):
+            a = np.abs(floatsys_amplitudes(system, rad))
+            print(f"{'floatsys ' + rad + ', ' + tag:34s} {a[0]:8.4f} {a[1]:8.4f}")
+
+
+if __name__ == "__main__":
+    _print_table()
