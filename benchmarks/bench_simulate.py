@@ -134,20 +134,28 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"floatsys simulate benchmark (dt = {args.dt:g} s, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
-    head = (f"{'case':34s} {'path':22s} {'wall s':>8s} {'RTF':>8s} {'max heave':>9s} "
+    head = (f"{'case':44s} {'path':20s} {'wall s':>8s} {'RTF':>7s} {'max heave':>9s} "
             f"{'rms vs conv %':>13s} {'x conv':>7s} {'steps':>7s}")
     print(head)
     print("-" * len(head))
     last = None
     for case, name, wall, rtf, hmax, err, speed, steps, t_build in rows:
-        if case != last and last is not None:
-            print()
-        label = case if case != last else ""
         if case != last:
+            if last is not None:
+                print()
             label = f"{case} (build {t_build:.2f} s)"
+        else:
+            label = ""
         last = case
-        print(f"{label:34s} {name:22s} {wall:8.3f} {rtf:8.0f} {hmax:9.4f} {err:13.4f} "
+        print(f"{label:44s} {name:20s} {wall:8.3f} {rtf:7.0f} {hmax:9.4f} {err:13.4f} "
               f"{speed:7.1f} {steps!s:>7s}")
+    print()
+    for case in dict.fromkeys(r[0] for r in rows):
+        mine = [r for r in rows if r[0] == case and r[1] != "convolution"]
+        default = next(r for r in mine if r[1] == "cvodes (default)")
+        fastest = max(mine, key=lambda r: r[6])
+        print(f"{case}: default path {default[6]:.1f}x faster than convolution "
+              f"({default[2]:.3g} s); fastest {fastest[1]} {fastest[6]:.1f}x ({fastest[2]:.3g} s)")
     return 0
 
 
