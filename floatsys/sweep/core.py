@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from floatsys.errors import FloatsysError, SweepError
+from floatsys.errors import FloatsysError, SimulationError, SweepError
 from floatsys.sweep import grid as grid_mod
 from floatsys.sweep import power, store, worker
 
@@ -163,6 +163,33 @@ def _wave_power(ds: xr.Dataset, system: Any, model: Any) -> None:
         units="m", long_name="capture width P / J")
 
 
+def _dry_run(system: Any, model: Any, settings: worker.Settings) -> None:
+    """One output step on the client with the sweep's settings, so a bad ``x0`` or solver
+    option fails here once, naming the field, rather than in every task."""
+    from floatsys.simulate import simulate
+
+    if isinstance(settings.x0, Mapping):
+        names = {s.name for s in model.states}
+        unknown = sorted(set(settings.x0) - names)
+        if unknown:
+            raise SweepError(f"x0: unknown states {unknown}; the system has {sorted(names)}")
+    try:
+        simulate(system, tf=settings.dt, dt=settings.dt, solver=settings.solver,
+                 radiation=settings.radiation, x0=settings.x0,
+                 outputs=worker.needed_outputs(model),
+                 solver_options=dict(settings.solver_options) or None)
+    except SimulationError as exc:
+        # the defaults may legitimately fail (tasks record that); with solver options the
+        # likely cause is the options (CasADi reports unknown ones as a failed integration)
+        if settings.solver_options:
+            raise SweepError(f"solver_options: one output step with these options failed: "
+                             f"{exc}") from exc
+    except FloatsysError as exc:
+        if getattr(exc, "field", None) in ("x0", "solver_options", "solver", "radiation"):
+            raise SweepError(f"{exc.field}: {exc}") from exc
+        raise
+
+
 class _Runner:
     """Runs tasks serially or on Dask; yields records as they finish."""
 
@@ -180,7 +207,7 @@ class _Runner:
 
         if self.scheduler is None:
             self.cluster = LocalCluster(n_workers=LOCAL_WORKERS, threads_per_worker=1,
-                                        processes=True, dashboard_address=None)
+                                        processes=True, dashboard_address=":0")
             self.client = Client(self.cluster)
             self.own_client = True
         elif isinstance(self.scheduler, str):
@@ -373,6 +400,8 @@ def sweep(
         x0=x0 if x0 is not None else defaults.get("x0"),
         metrics=None if metrics == "default" else metrics,
         solver_options=tuple(sorted((solver_options or {}).items())))
+
+    _dry_run(probe, model, settings)
 
     out_path = None if out is None else Path(out)
     manifest = {
