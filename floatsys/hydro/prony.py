@@ -170,21 +170,15 @@ def _residues(poles: np.ndarray, coef: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def _physical_constraints(poles: np.ndarray) -> np.ndarray:
-    """Rows c with c @ coef = 0 for B(0) = int K dt = 0 and K'(0) = 0.
+    """Row c with c @ coef = 0 for B(0) = int_0^inf K dt = 0.
 
-    Both hold for any radiation kernel: B(w) -> 0 as w -> 0, and K is the cosine transform of
-    B (even in t), so K'(0) = 0 when B decays faster than 1/w^2. Without them the sign of the
-    fitted damping near w = 0 and above w_max (~ -K'(0)/w^2) is arbitrary, and the model is
-    not passive there.
+    It holds for any radiation kernel (B(w) -> 0 as w -> 0). Without it the sign of the fitted
+    damping near w = 0 is arbitrary and the model is not passive there. (K'(0) = 0, which sets
+    the sign of the damping far above w_max, is not imposed: it costs one residue, e.g. R² of a
+    2.6 m float's heave K at order 4 drops from 0.99977 to 0.99934, and the passivity
+    correction handles that band.)
     """
-    dc = _basis_freq(poles, np.zeros(1)).real[0]
-    slope = []
-    for p in poles:
-        if p.imag == 0:
-            slope.append(p.real)
-        elif p.imag > 0:
-            slope.extend([p.real, p.imag])
-    return np.vstack([dc, np.array(slope)])
+    return _basis_freq(poles, np.zeros(1)).real
 
 
 def _lstsq_equality(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -236,8 +230,8 @@ def fit_pair(
         ``"time"``: residues by least squares on K(t); ``"joint"``: on K(t) and, with equal
         weight per sample set, on H(iw) = B + i w (A - A_inf).
     zero_dc
-        Constrain the residues so that ``int_0^inf K dt = B(0) = 0`` and ``K'(0) = 0``
-        exactly (see :func:`_physical_constraints`).
+        Constrain the residues so that ``int_0^inf K dt = B(0) = 0`` exactly (see
+        :func:`_physical_constraints`).
     """
     t = dt * np.arange(k.size)
     _, v = _pencil_svd(k, None)

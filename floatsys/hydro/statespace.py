@@ -499,7 +499,9 @@ def enforce_passivity(
             new = lo_fine < -exit_tol * scale
             if np.any(new):
                 w_grid = np.concatenate([w_grid, w_fine[new]])
-                psi = {p: np.vstack([psi[p], v[new]]) for p, v in psi_fine.items()}
+                order = np.argsort(w_grid, kind="stable")
+                w_grid = w_grid[order]
+                psi = {p: np.vstack([psi[p], v[new]])[order] for p, v in psi_fine.items()}
                 eig = group_eigs(psi, cvec)
                 lo_all = np.min(np.stack([lam[:, 0] for _, lam, _ in eig]), axis=0)
         lo_min = float(lo_all.min()) / scale
@@ -514,9 +516,14 @@ def enforce_passivity(
             break
         rows, rhs = [], []
         for idx, lam, vec in eig:
-            bad = np.flatnonzero(lam[:, 0] < -exit_tol * scale)
-            if bad.size > 400:
-                bad = bad[np.argsort(lam[bad, 0])[:400]]
+            # the local minima of each violating band (and its edges) carry the constraints
+            lo_g = lam[:, 0]
+            left = np.concatenate([[np.inf], lo_g[:-1]])
+            right = np.concatenate([lo_g[1:], [np.inf]])
+            viol = lo_g < -exit_tol * scale
+            inner = np.concatenate([[False], viol[:-1]]) & np.concatenate([viol[1:], [False]])
+            edge = viol & ~inner
+            bad = np.flatnonzero(viol & (((lo_g <= left) & (lo_g <= right)) | edge))
             if bad.size == 0:
                 continue
             u = np.zeros((bad.size, nd))
