@@ -10,7 +10,8 @@ file excluded). Cases whose file is absent are listed as skipped.
 
 BLAS runs single-threaded unless OPENBLAS_NUM_THREADS / OMP_NUM_THREADS are set: the fit is a
 sequence of small dense problems, and on a shared, loaded machine OpenBLAS threads contend
-(measured here: IEA-15 0.44 s single-threaded vs 3-13 s with the default thread count).
+(measured here, load ~6 on 2 cores: IEA-15 0.2 s single-threaded vs 3.3 s with the default
+thread count).
 """
 
 from __future__ import annotations
