@@ -242,9 +242,12 @@ def save_results(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
                 f"{path}: {name}: complex values cannot be stored; save real and imaginary "
                 "parts as separate variables"
             )
-    if not path.parent.exists():
-        raise MissingResultsFileError(f"{path}: directory {path.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    if not path.parent.is_dir():
+        raise MissingResultsFileError(f"{path}: {path.parent} is not an existing directory")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise ResultsFileError(f"{path}: cannot write in {path.parent}: {exc}") from exc
     os.close(fd)
     try:
         ds.to_netcdf(tmp)

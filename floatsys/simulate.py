@@ -89,13 +89,34 @@ def _names(signals: Sequence[Any]) -> list[str]:
     return [s.name for s in signals]
 
 
-def _lookup(signals: Sequence[Any], name: str, kind: str) -> int:
+def _lookup(signals: Sequence[Any], name: str, kind: str, field: str | None = None) -> int:
     names = _names(signals)
     if name not in names:
         shown = ", ".join(names[:12]) + (" ..." if len(names) > 12 else "")
         raise ModelError(f"unknown {kind} {name!r}; the system has: {shown or 'none'}",
-                         owner="simulate", field=f"{kind}s")
+                         owner="simulate", field=field or f"{kind}s")
     return names.index(name)
+
+
+def _mapping(name: str, value: Any) -> Mapping[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ModelError(f"expected a mapping name -> value, got {type(value).__name__}",
+                         owner="simulate", field=name)
+    return value
+
+
+def _finite(field: str, key: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{key}: expected a number, got {value!r}", owner="simulate",
+                         field=field) from None
+    if not math.isfinite(v):
+        raise ModelError(f"{key}: must be finite, got {value!r}", owner="simulate",
+                         field=field)
+    return v
 
 
 def _input_values(name: str, value: Any, t: np.ndarray) -> np.ndarray:
@@ -134,20 +155,21 @@ def input_matrix(model: Any, t: np.ndarray, inputs: Mapping[str, Any] | None) ->
     Column k is held constant over [t_k, t_{k+1}) by every solver.
     """
     u = np.zeros((len(model.inputs), t.size))
-    for name, value in (inputs or {}).items():
+    for name, value in _mapping("inputs", inputs).items():
         u[_lookup(model.inputs, name, "input")] = _input_values(name, value, t)
     return u
 
 
 def _parameter_vector(model: Any, parameters: Mapping[str, Any] | None) -> np.ndarray:
     p = np.asarray(model.p0, dtype=float).copy()
-    for name, value in (parameters or {}).items():
+    for name, value in _mapping("parameters", parameters).items():
         i = _lookup(model.parameters, name, "parameter")
-        try:
-            p[i] = float(value)
-        except (TypeError, ValueError):
-            raise ModelError(f"must be a number, got {value!r}", owner="parameters",
-                             field=name) from None
+        v = _finite("parameters", name, value)
+        sig = model.parameters[i]
+        if not sig.lower <= v <= sig.upper:
+            raise ModelError(f"{name}: {v:g} {sig.unit} is outside [{sig.lower:g}, "
+                             f"{sig.upper:g}]", owner="simulate", field="parameters")
+        p[i] = v
     return p
 
 
@@ -162,9 +184,18 @@ def _initial_state(model: Any, x0: Any, ref: Any = None) -> np.ndarray:
         return x
     if isinstance(x0, Mapping):
         for name, value in x0.items():
-            x[_lookup(model.states, name, "state")] = float(value)
+            x[_lookup(model.states, name, "state", "x0")] = _finite("x0", name, value)
         return x
-    arr = np.asarray(x0, dtype=float).ravel()
+    if isinstance(x0, str):
+        raise ModelError("expected a mapping state -> value or a state vector, got a string",
+                         owner="simulate", field="x0")
+    try:
+        arr = np.asarray(x0, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ModelError(f"expected a mapping state -> value or a state vector, got "
+                         f"{type(x0).__name__}", owner="simulate", field="x0") from None
+    if not np.all(np.isfinite(arr)):
+        raise ModelError("has non-finite values", owner="simulate", field="x0")
     if arr.size == x.size:
         return arr.copy()
     if ref is not None and arr.size == len(ref.states):
@@ -345,11 +376,17 @@ def simulate(
     if radiation == "convolution" and solver != "rk4":
         raise ModelError(f"the convolution reference path integrates with fixed-step rk4, "
                          f"not {solver!r}", owner="simulate", field="solver")
+    if not isinstance(progress, bool | np.bool_):
+        raise ModelError(f"expected True or False, got {progress!r}", owner="simulate",
+                         field="progress")
+    if not callable(getattr(system, "model", None)):
+        raise ModelError(f"expected a floatsys.System, got {type(system).__name__}",
+                         owner="simulate", field="system")
     t = time_grid(tf, dt)
     dt = float(t[1] - t[0])
     rtol = _positive("rtol", rtol)
     atol = _positive("atol", atol)
-    opts = dict(solver_options or {})
+    opts = dict(_mapping("solver_options", solver_options))
 
     model = system.model(radiation="external" if radiation == "convolution" else "state_space")
     ref = system.model("state_space") if radiation == "convolution" else None

@@ -62,5 +62,10 @@ def test_run_errors(capsys, tmp_path):
     assert "unknown model" in capsys.readouterr().err
     assert main(["run", "rm3"]) == 1
     assert "--hydro" in capsys.readouterr().err
-    assert main(["run", "two_body", "--dt", "0", "--hydro", str(tmp_path / "none.1")]) == 1
+    assert main(["run", "two_body", "--hydro", str(tmp_path / "none.1")]) == 1
     assert "none.1" in capsys.readouterr().err
+    assert main(["run", "two_body", "--out", str(tmp_path / "no" / "r.nc")]) == 1
+    assert "--out" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "--dt", "0"])
+    assert exit_.value.code == 2 and "--dt" in capsys.readouterr().err

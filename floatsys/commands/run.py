@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,23 @@ from floatsys.errors import ModelError
 DEFAULT_MODEL = "two_body"
 #: Runs longer than this many output steps show a progress bar.
 PROGRESS_STEPS = 20_000
+
+
+def _number(kind: str) -> Any:
+    """argparse type: a finite float, > 0 (``"positive"``) or >= 0 (``"nonnegative"``)."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not math.isfinite(v) or v < 0 or (kind == "positive" and v == 0):
+            bound = "> 0" if kind == "positive" else ">= 0"
+            raise argparse.ArgumentTypeError(f"must be finite and {bound}, got {text}")
+        return v
+
+    parse.__name__ = f"{kind} number"
+    return parse
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -29,16 +47,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help=f"model name or path to a .py file (default: {DEFAULT_MODEL})")
     p.add_argument("--out", type=Path, help="results NetCDF file to write")
     p.add_argument("--plot", type=Path, help="motions plot (PNG, PDF, ...) to write")
-    p.add_argument("--tf", type=float, help="simulated time (s)")
-    p.add_argument("--dt", type=float, help="output step (s)")
+    p.add_argument("--tf", type=_number("positive"), help="simulated time (s)")
+    p.add_argument("--dt", type=_number("positive"), help="output step (s)")
     p.add_argument("--solver", choices=("cvodes", "idas", "rk4"), help="integrator")
     p.add_argument("--radiation", choices=("state_space", "convolution"),
                    help="radiation memory method")
     p.add_argument("--wave", choices=("regular", "irregular", "none"), help="wave kind")
-    p.add_argument("--height", type=float, help="regular wave height H (m)")
-    p.add_argument("--period", type=float, help="regular wave period (s)")
-    p.add_argument("--Hs", type=float, help="irregular sea significant height (m)")
-    p.add_argument("--Tp", type=float, help="irregular sea peak period (s)")
+    p.add_argument("--height", type=_number("nonnegative"), help="regular wave height H (m)")
+    p.add_argument("--period", type=_number("positive"), help="regular wave period (s)")
+    p.add_argument("--Hs", type=_number("positive"), help="irregular sea significant height (m)")
+    p.add_argument("--Tp", type=_number("positive"), help="irregular sea peak period (s)")
     p.add_argument("--seed", type=int, help="irregular sea phase seed")
     p.add_argument("--hydro", type=Path, help="hydro data file for the model")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
@@ -54,9 +72,11 @@ def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
         "hydro_path": None if args.hydro is None else str(args.hydro),
     }
     given = {k: v for k, v in given.items() if v is not None}
-    params = inspect.signature(build).parameters
-    takes_all = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
-    unknown = [k for k in given if k not in params and not takes_all]
+    # only named parameters count: a catch-all **kwargs would swallow options silently
+    params = {name: p for name, p in inspect.signature(build).parameters.items()
+              if p.kind in (inspect.Parameter.KEYWORD_ONLY,
+                            inspect.Parameter.POSITIONAL_OR_KEYWORD)}
+    unknown = [k for k in given if k not in params]
     if unknown:
         flags = {"hydro_path": "--hydro"}
         names = ", ".join(flags.get(k, f"--{k}") for k in unknown)
@@ -97,6 +117,10 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.simulate import simulate
 
     wall0 = time.perf_counter()
+    for flag, target in (("--out", args.out), ("--plot", args.plot)):
+        if target is not None and not Path(target).parent.is_dir():
+            raise ModelError(f"{flag} {target}: {Path(target).parent} is not a directory",
+                             owner="run", field=flag.lstrip("-"))
     module = load_model(args.model)
     system = module.build(**_build_kwargs(module.build, args))
     run_defaults = getattr(module, "RUN_DEFAULTS", {})

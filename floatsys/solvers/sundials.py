@@ -21,7 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from floatsys.errors import SimulationError
+from floatsys.errors import ModelError, SimulationError
 from floatsys.solvers import Problem, progress_bar
 
 #: Number of progress updates for a chunked run with a progress bar.
@@ -102,8 +102,14 @@ def integrate(
         nonlocal setup
         if m not in built:
             t_setup = time.perf_counter()
-            built[m] = ca.integrator(f"{method}_{m}", method, dae, 0.0,
-                                     dt * np.arange(1, m + 1), opts)
+            try:
+                built[m] = ca.integrator(f"{method}_{m}", method, dae, 0.0,
+                                         dt * np.arange(1, m + 1), opts)
+            except RuntimeError as exc:
+                msg = [ln for ln in str(exc).splitlines() if "option" in ln.lower()]
+                raise ModelError(f"{method} rejected the options {sorted(opts)}: "
+                                 f"{(msg or str(exc).splitlines())[-1].strip()}",
+                                 owner="simulate", field="solver_options") from None
             setup += time.perf_counter() - t_setup
         return built[m]
 
