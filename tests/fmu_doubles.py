@@ -83,3 +83,31 @@ class HeaveBuoy:
         group = {"state": self.states, "input": self.inputs, "parameter": self.parameters,
                  "output": self.outputs}[kind]
         return [s.name for s in group].index(name)
+
+
+class StiffOscillator:
+    """x'' = -w0^2 x - 2 zeta w0 x' + cos(t) with w0 = 1e4 rad/s: the Rosenbrock matrix
+    I/(h g) - J then needs row interchanges (|w0^2| >> 1/(h g)), which exercises the general
+    pivoting LU path of the embedded solver."""
+
+    name = "stiff_oscillator"
+    radiation = "state_space"
+
+    def __init__(self) -> None:
+        t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+        w0, zeta = 1.0e4, 0.5
+        xdot = ca.vertcat(x[1], -w0**2 * x[0] - 2 * zeta * w0 * x[1] + p[0] * ca.cos(t) + u[0])
+        self.t, self.x, self.u, self.p, self.f_mem = t, x, u, p, None
+        self.ode = ca.Function("ode", [t, x, u, p], [xdot])
+        self.output = ca.Function("output", [t, x, u, p], [x])
+        self.states = [Sig("mass.heave", "m", "Position", 1e-3, 1e-4),
+                       Sig("mass.heave_velocity", "m/s", "Velocity", 0.0, 1.0)]
+        self.inputs = [Sig("mass.heave.force_input", "m/s^2", "Input acceleration")]
+        self.parameters = [Sig("forcing", "m/s^2", "Forcing amplitude", 1.0e3, 1.0)]
+        self.outputs = [Sig("mass.heave", "m", "Position"),
+                        Sig("mass.heave_velocity", "m/s", "Velocity")]
+        self.x0 = np.array([s.start for s in self.states])
+        self.p0 = np.array([s.start for s in self.parameters])
+
+    def model(self, radiation: str = "state_space") -> StiffOscillator:
+        return self

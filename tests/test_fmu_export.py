@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
-from fmu_doubles import HeaveBuoy
+from fmu_doubles import HeaveBuoy, StiffOscillator
 from fmu_support import reference
 
 from floatsys.errors import FMUError
@@ -135,3 +135,15 @@ def test_bad_arguments_raise(buoy, tmp_path):
         export_fmu(buoy, tmp_path / "x.fmu", solver="euler")
     with pytest.raises(FMUError, match="rtol"):
         export_fmu(buoy, tmp_path / "x.fmu", rtol=0.0)
+
+
+def test_stiff_system_takes_the_pivoting_lu_path(tmp_path):
+    """|w0^2| >> 1/(h g): the solver's LU must interchange rows and still be right."""
+    stiff = StiffOscillator()
+    path = export_fmu(stiff, tmp_path / "stiff.fmu", build_dir=tmp_path / "b")
+    _t, x = reference(stiff, 5.0, DT)
+    r = simulate_fmu(str(path), stop_time=5.0, output_interval=DT, output=["mass.heave"])
+    # the forced response (amplitude 1e-5 m) after the initial transient has decayed
+    steady = slice(10, None)
+    err = np.max(np.abs(r["mass.heave"][steady] - x[steady, 0]))
+    assert err < 1e-4 * np.ptp(x[steady, 0])

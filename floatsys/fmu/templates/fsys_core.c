@@ -106,6 +106,12 @@ static int all_finite(const double *v, int n) {
     return 1;
 }
 
+static int jac_finite(const fsys_core *c) {
+    for (int q = 0; q < FSYS_NJNZ; ++q)
+        if (!isfinite(c->J[fsys_lu_jnz_src[q]])) return 0;
+    return 1;
+}
+
 /* ---------------------------------------------------------------- variables */
 
 static int settable_parameter(fsys_core *c, const char *what, int tunable) {
@@ -309,23 +315,69 @@ static int lu_factor(fsys_core *c, int n) {
     return 0;
 }
 
-/* solve with the factors of lu_factor; b in the natural state order */
+/* The static path: the symbolic LU made at export (fsys_lu_*, diagonal pivots in the order
+ * fsys_perm) factorises only the structural nonzeros, L + U with their fill. It is taken when
+ * every diagonal pivot passes the same threshold test as above, which for the Rosenbrock
+ * matrix I/(h g) - J is the rule; otherwise the general path runs on the full matrix. */
+static int lu_factor_static(fsys_core *c, int n) {
+    double *a = c->G;
+    for (int k = 0; k < n; ++k) {
+        const double akk = a[k * n + k];
+        double big = fabs(akk);
+        for (int q = fsys_lu_l_start[k]; q < fsys_lu_l_start[k + 1]; ++q)
+            big = fmax(big, fabs(a[fsys_lu_l_rows[q] * n + k]));
+        if (akk == 0.0 || !isfinite(big) || fabs(akk) < 0.1 * big) return 1;
+        const double inv = 1.0 / akk;
+        for (int q = fsys_lu_l_start[k]; q < fsys_lu_l_start[k + 1]; ++q) {
+            const int i = fsys_lu_l_rows[q];
+            const double l = a[i * n + k] * inv;
+            a[i * n + k] = l;
+            if (l != 0.0)
+                for (int r = fsys_lu_u_start[k]; r < fsys_lu_u_start[k + 1]; ++r)
+                    a[i * n + fsys_lu_u_cols[r]] -= l * a[k * n + fsys_lu_u_cols[r]];
+        }
+    }
+    return 0;
+}
+
+/* G = I/(h g) - J in the order fsys_perm, factorised; returns 1 if singular */
+static int prepare_matrix(fsys_core *c, double hg, int n) {
+    double *a = c->G;
+    for (int p = 0; p < FSYS_NPATTERN; ++p) a[fsys_lu_pattern[p]] = 0.0;
+    for (int k = 0; k < n; ++k) a[k * n + k] = hg;
+    for (int q = 0; q < FSYS_NJNZ; ++q) a[fsys_lu_jnz_dst[q]] -= c->J[fsys_lu_jnz_src[q]];
+    if (lu_factor_static(c, n) == 0) {
+        c->lu_static = 1;
+        return 0;
+    }
+    for (int i = 0; i < n; ++i) /* general path on the full matrix; J is column-major */
+        for (int j = 0; j < n; ++j)
+            a[i * n + j] = (i == j ? hg : 0.0) - c->J[fsys_perm[i] + fsys_perm[j] * n];
+    c->lu_static = 0;
+    return lu_factor(c, n);
+}
+
+/* solve with the factors of prepare_matrix; b in the natural state order */
 static void lu_solve(fsys_core *c, double *b, int n) {
     const double *a = c->G;
     double *w = c->lw;
+    const int *ls = c->lu_static ? fsys_lu_l_start : c->lstart;
+    const int *li = c->lu_static ? fsys_lu_l_rows : c->lidx;
+    const int *us = c->lu_static ? fsys_lu_u_start : c->ustart;
+    const int *ui = c->lu_static ? fsys_lu_u_cols : c->uidx;
     for (int i = 0; i < n; ++i) w[i] = b[fsys_perm[i]];
     /* all row interchanges first: lu_factor swapped whole rows, multipliers included */
-    for (int k = 0; k < n; ++k)
-        if (c->piv[k] != k) { double tmp = w[k]; w[k] = w[c->piv[k]]; w[c->piv[k]] = tmp; }
+    if (!c->lu_static)
+        for (int k = 0; k < n; ++k)
+            if (c->piv[k] != k) { double tmp = w[k]; w[k] = w[c->piv[k]]; w[c->piv[k]] = tmp; }
     for (int k = 0; k < n; ++k) {
         const double wk = w[k];
         if (wk != 0.0)
-            for (int q = c->lstart[k]; q < c->lstart[k + 1]; ++q)
-                w[c->lidx[q]] -= a[c->lidx[q] * n + k] * wk;
+            for (int q = ls[k]; q < ls[k + 1]; ++q) w[li[q]] -= a[li[q] * n + k] * wk;
     }
     for (int i = n - 1; i >= 0; --i) {
         double s = w[i];
-        for (int q = c->ustart[i]; q < c->ustart[i + 1]; ++q) s -= a[i * n + c->uidx[q]] * w[c->uidx[q]];
+        for (int q = us[i]; q < us[i + 1]; ++q) s -= a[i * n + ui[q]] * w[ui[q]];
         w[i] = s / a[i * n + i];
     }
     for (int i = 0; i < n; ++i) b[fsys_perm[i]] = w[i];
@@ -403,18 +455,14 @@ static int rosenbrock(fsys_core *c, double t_end) {
         if (h >= remaining * (1.0 - 1e-12)) { h = remaining; last = 1; }
         if (steps > 1 && (call_ode(c, t, x, c->fx) != 0 || !all_finite(c->fx, n)))
             return fsys_fail(c, "ode right-hand side not finite at t = %g", t);
-        if (call_jac(c, t, x) != 0 || !all_finite(c->J, n * n) || !all_finite(c->ft, n))
+        if (call_jac(c, t, x) != 0 || !jac_finite(c) || !all_finite(c->ft, n))
             return fsys_fail(c, "jacobian not finite at t = %g", t);
         for (;;) { /* until the step is accepted */
             if (!(h > 16.0 * 2.220446049250313e-16 * fmax(fabs(t), 1.0)))
                 return fsys_fail(c, "step size underflow at t = %.17g (h = %g): the model is too "
                                     "stiff or not smooth for rtol = %g, atol = %g", t, h,
                                  c->d.rtol, c->d.atol);
-            double hg = 1.0 / (h * ros_g);
-            for (int i = 0; i < n; ++i) /* permuted; J is column-major */
-                for (int j = 0; j < n; ++j)
-                    c->G[i * n + j] = (i == j ? hg : 0.0) - c->J[fsys_perm[i] + fsys_perm[j] * n];
-            if (lu_factor(c, n)) { h *= 0.5; reject_last = 1; continue; }
+            if (prepare_matrix(c, 1.0 / (h * ros_g), n)) { h *= 0.5; reject_last = 1; continue; }
             int ok = 1;
             for (int s = 0; s < RS && ok; ++s) {
                 int base = s * (s - 1) / 2;

@@ -61,7 +61,7 @@ typedef struct {
     double K[FSYS_MAX_STAGES][FSYS_A(FSYS_NX)];
     double J[FSYS_A(FSYS_NX * FSYS_NX)], G[FSYS_A(FSYS_NX * FSYS_NX)];
     int piv[FSYS_A(FSYS_NX)], cols[FSYS_A(FSYS_NX)];
-    int lstart[FSYS_NX + 1], ustart[FSYS_NX + 1];
+    int lstart[FSYS_NX + 1], ustart[FSYS_NX + 1], lu_static;
     int lidx[FSYS_A(FSYS_NX * FSYS_NX)], uidx[FSYS_A(FSYS_NX * FSYS_NX)];
     const casadi_real *arg[FSYS_A(FSYS_SZ_ARG)];
     casadi_real *res[FSYS_A(FSYS_SZ_RES)];
