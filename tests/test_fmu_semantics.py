@@ -176,3 +176,41 @@ def test_debug_logging_reports_solver_statistics(unzipped):
         assert any("accepted steps" in m for _, m in i.messages)
     finally:
         i.fmu.freeInstance()
+
+
+def test_only_fmi_symbols_are_exported(unzipped):
+    import ctypes
+    from pathlib import Path
+
+    _, where = unzipped
+    lib = ctypes.CDLL(str(next(Path(where, "binaries").rglob("*.so"))))
+    assert hasattr(lib, "fmi2DoStep") and hasattr(lib, "fmi2Instantiate")
+    for internal in ("fsys_do_step", "fsys_ode", "fsys_init", "lu_factor"):
+        assert not hasattr(lib, internal), internal
+
+
+def test_two_different_fmus_in_one_process(unzipped, tmp_path):
+    """Both binaries define the same internal names (fsys_ode, ...): hidden, they cannot clash."""
+    from fmu_doubles import StiffOscillator
+
+    fmu, where = unzipped
+    other = export_fmu(StiffOscillator(), tmp_path / "stiff.fmu", build_dir=tmp_path / "b")
+    a, b = Logged(fmu, where, name="buoy"), Logged(other, name="stiff")
+    try:
+        a.start()
+        b.start()
+        for k in range(20):
+            a.fmu.doStep(k * DT, DT)
+            b.fmu.doStep(k * DT, DT)
+        assert abs(b.get("mass.heave")[0]) < 1e-3  # the stiff model's own answer, not the buoy's
+        ref = Logged(fmu, where, name="alone")
+        try:
+            ref.start()
+            for k in range(20):
+                ref.fmu.doStep(k * DT, DT)
+            assert ref.get("Buoy.heave") == a.get("Buoy.heave")
+        finally:
+            ref.fmu.freeInstance()
+    finally:
+        a.fmu.freeInstance()
+        b.fmu.freeInstance()
