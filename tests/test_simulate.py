@@ -224,3 +224,15 @@ def test_progress_bar_chunks_give_the_same_answer(sphere, capsys):
                    progress=True)
     assert np.abs(_heave(bar) - _heave(one)).max() < 1e-7
     assert "cvodes" in capsys.readouterr().err
+
+
+def test_rk4_substeps_equal_a_finer_grid(sphere):
+    """rk4 with 2 substeps per 0.2 s output step does exactly the steps of rk4 at 0.1 s."""
+    fine = simulate(sphere, tf=40.0, dt=0.1, solver="rk4", outputs="motions")
+    coarse = simulate(sphere, tf=40.0, dt=0.2, solver="rk4", outputs="motions",
+                      solver_options={"substeps": 2})
+    assert coarse.attrs["stats_n_steps"] == 400
+    assert np.abs(_heave(coarse) - _heave(fine)[::2]).max() < 1e-12
+    with pytest.raises(ModelError) as err:
+        simulate(sphere, tf=1.0, dt=0.1, solver="rk4", solver_options={"substeps": 0})
+    assert err.value.field == "substeps"
