@@ -56,7 +56,7 @@ class RecordStore:
                 raise SweepError("resume needs out= (the file whose records are resumed)")
             return
         if not self.dir.parent.is_dir():
-            raise SweepError(f"{out}: directory {self.dir.parent} does not exist")
+            raise SweepError(f"out: {out}: directory {self.dir.parent} does not exist")
         text = json.dumps(manifest, sort_keys=True, indent=1)
         mpath = self.dir / "manifest.json"
         if resume and mpath.exists():

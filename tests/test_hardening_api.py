@@ -1,0 +1,467 @@
+"""Meta-test: every public constructor, function and CLI command rejects bad values with a
+floatsys error that names the field.
+
+The tables below give, for each public callable, a valid call and bad values per parameter;
+``test_every_parameter_is_covered`` walks the signatures so a new parameter without bad values
+fails here. Cases that currently fail are marked ``xfail(strict=True)`` with the reason (they
+are findings for the owners of those modules, and flip to passing when fixed).
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import textwrap
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import floatsys
+from floatsys.errors import FloatsysError
+
+NAN, INF = math.nan, math.inf
+POSITIVE = [NAN, INF, -1.0, 0.0, "abc"]
+NONNEG = [NAN, INF, -1.0, "abc"]
+FINITE = [NAN, INF, "abc"]
+VEC3 = [(NAN, 0.0, 0.0), (1.0, 2.0), "abc"]
+VEC3_NONNEG = [*VEC3, (-1.0, 0.0, 0.0)]
+FLAG = ["no", 2]  # a string/number where a bool is expected: never silently truthy
+NAME = ["", "a.b", 3]
+CHECKED_BY_SYSTEM = "a connection's body names are checked against the bodies by System"
+DISPLAY_ONLY = "a display switch: any truthy value shows the progress bar"
+
+
+class Named:
+    """A bad value whose error names another field than the parameter (e.g. a PTO passed to
+    System with an unknown body names the PTO's ``body_b``)."""
+
+    def __init__(self, value: Any, field: str) -> None:
+        self.value, self.field = value, field
+
+    def __repr__(self) -> str:
+        return f"Named({self.field})"
+
+
+#: A path under a regular file: no directory can be made there.
+NOT_A_DIR = Path("/etc/hostname")
+
+
+def _body(**kw: Any) -> Any:
+    base = dict(name="b", mass=1000.0, inertia=np.diag([100.0, 100.0, 100.0]), S=5.0,
+                displacement=1.0)
+    return floatsys.Body(**{**base, **kw})
+
+
+def _system(**kw: Any) -> Any:
+    base = dict(bodies=[_body(active_dofs=("heave",))], rho=1025.0, g=9.81,
+                ptos=[floatsys.LinearPTO(name="pto", body_a="b", damping=1e3)],
+                wave=floatsys.RegularWave(amplitude=0.5, period=6.0))
+    args = {**base, **kw}
+    return floatsys.System(args.pop("bodies"), **args)
+
+
+#: public callable -> (call(**overrides), {parameter: [bad values]}, parameters exempt + why)
+SPEC: dict[str, tuple[Callable[..., Any], dict[str, list[Any]], dict[str, str]]] = {
+    "Body": (_body, {
+        "name": NAME, "mass": POSITIVE, "inertia": [np.diag([1.0, -1.0, 1.0]), "abc",
+                                                    np.ones((2, 2))],
+        "xG": VEC3, "xB": VEC3, "S": NONNEG, "S11": NONNEG, "S22": NONNEG,
+        "displacement": NONNEG, "x0": VEC3, "drag_area": VEC3_NONNEG,
+        "drag_coefficient": VEC3_NONNEG, "wind_area": VEC3_NONNEG,
+        "wind_drag_coefficient": VEC3_NONNEG,
+        "added_mass_inf": [np.full((6, 6), NAN), np.ones((3, 3)), "abc"],
+        "hydro_body": [3], "fixed": FLAG, "active_dofs": [("heave", "bogus"), 3],
+        "hydrostatics": ["bogus"], "drag_in_still_water": FLAG,
+    }, {}),
+    "RegularWave": (lambda **kw: floatsys.RegularWave(**{"amplitude": 1.0, "period": 6.0,
+                                                          **kw}), {
+        "amplitude": NONNEG, "period": POSITIVE, "direction": FINITE, "phase": FINITE,
+        "ramp_time": NONNEG, "g": POSITIVE, "water_depth": [NAN, -1.0, 0.0, "abc"],
+    }, {}),
+    "IrregularWave": (lambda **kw: floatsys.IrregularWave(**{"Hs": 2.0, "Tp": 8.0, **kw}), {
+        "Hs": POSITIVE, "Tp": POSITIVE, "spectrum": ["bogus", 3], "gamma": [NAN, 0.5, "abc"],
+        "n_components": [0, 2.5, "abc"], "seed": [-1, 1.5, "abc"],
+        "omega_min": POSITIVE, "omega_max": [*POSITIVE, 0.1], "direction": FINITE,
+        "ramp_time": NONNEG, "g": POSITIVE, "water_depth": [NAN, -1.0, "abc"],
+        "spreading": POSITIVE,
+    }, {}),
+    "Tether": (lambda **kw: floatsys.Tether(**{"name": "t", "body_a": "b",
+                                               "point_a": (0, 0, -1), "body_b": None,
+                                               "point_b": (0, 0, -20), "stiffness": 1e4,
+                                               **kw}), {
+        "name": NAME, "point_a": VEC3, "point_b": VEC3, "stiffness": NONNEG, "damping": NONNEG,
+        "spring_table": [[[0, 1], [0]], [[1, 0], [0, 1]], "abc"],
+        "damper_table": [[[0, NAN], [0, 1]], "abc"], "natural_length": NONNEG,
+        "slack": FLAG, "slack_smoothing": NONNEG,
+    }, {"body_a": CHECKED_BY_SYSTEM, "body_b": CHECKED_BY_SYSTEM}),
+    "LinearPTO": (lambda **kw: floatsys.LinearPTO(**{"name": "p", "body_a": "b", **kw}), {
+        "name": NAME, "dof_a": ["bogus"], "dof_b": ["bogus"], "damping": NONNEG,
+        "stiffness": FINITE,
+    }, {"body_a": CHECKED_BY_SYSTEM, "body_b": CHECKED_BY_SYSTEM}),
+    "System": (_system, {
+        "bodies": [[], ["not a body"]], "hydro": ["file.nc", 3], "radiation_fit": ["abc"],
+        "wave": ["regular", 3], "rho": POSITIVE,
+        "tethers": [[3], Named([floatsys.Tether(name="t", body_a="nope", point_a=(0, 0, 0),
+                                                body_b=None, point_b=(0, 0, -10),
+                                                stiffness=1.0)], "body_a")],
+        "ptos": [[3], Named([floatsys.LinearPTO(name="p", body_a="b", body_b="nope")],
+                            "body_b")],
+        "g": POSITIVE, "rho_air": NONNEG, "wind_speed": FINITE, "wind_direction": FINITE,
+        "excitation": ["bogus"], "coupling": FLAG, "excitation_horizon": POSITIVE,
+        "excitation_dt": POSITIVE, "excitation_irf_window": POSITIVE, "name": ["", 3],
+    }, {}),
+}
+
+
+def _simulate(**kw: Any) -> Any:
+    args = {"tf": 2.0, "dt": 0.1, "solver": "rk4", **kw}
+    return floatsys.simulate(args.pop("system", _SIM_SYSTEM()), **args)
+
+
+def _SIM_SYSTEM() -> Any:
+    return _system()
+
+
+SPEC["simulate"] = (_simulate, {
+    "system": ["abc", 3], "tf": POSITIVE, "dt": [*POSITIVE, 5.0, 0.3], "radiation": ["bogus"],
+    "solver": ["bogus"], "rtol": POSITIVE, "atol": POSITIVE,
+    "x0": [{"nope": 1.0}, [1.0] * 7, {"b.heave": NAN}, "abc"],
+    "parameters": [{"nope": 1.0}, {"pto.damping": "abc"}, {"pto.damping": NAN},
+                   {"pto.damping": -1.0}, "abc"],
+    "inputs": [{"nope": 1.0}, {"b.heave.force_input": "abc"},
+               {"b.heave.force_input": np.ones(3)}, {"b.heave.force_input": NAN}],
+    "outputs": ["bogus", ["nope"]], "kernel_length": [-1.0],
+    "solver_options": [{"nope": 1}, "abc"],
+}, {"progress": DISPLAY_ONLY})
+
+
+def _sweep(**kw: Any) -> Any:
+    args = {"grid": {"pto.damping": [1e3, 2e3]}, "tf": 4.0, "dt": 0.1, "transient": 1.0,
+            "scheduler": "serial", "progress": False, **kw}
+    return floatsys.sweep(args.pop("system_or_model", _system()), args.pop("grid"), **args)
+
+
+SPEC["sweep"] = (_sweep, {
+    "system_or_model": [3, "no_such_model"], "grid": [{}, {"pto.damping": [NAN]},
+                                                      {"nope": [1.0]}, "abc"],
+    "seeds": [0, -1, [1, 1], "abc", 2], "tf": POSITIVE, "dt": POSITIVE,
+    "solver": ["bogus"], "radiation": ["bogus"], "metrics": ["bogus"],
+    "scheduler": ["bogus", 3], "out": [NOT_A_DIR / "x.nc"], "resume": [True],
+    "transient": [NAN, -1.0, 10.0, "abc"], "model_overrides": ["abc"],
+    "x0": [{"nope": 1.0}], "retries": [-1, 1.5, "abc"], "solver_options": [{"nope": 1}],
+}, {"progress": DISPLAY_ONLY})
+
+
+def _fit(**kw: Any) -> Any:
+    from conftest import shared_file
+
+    hydro = _FIT_HYDRO.get("h")
+    if hydro is None:
+        hydro = floatsys.read_hydro(shared_file("HydroChrono/demos/sphere/hydroData/sphere.h5"))
+        _FIT_HYDRO["h"] = hydro
+    args = {"dofs": ["sphere.heave"], **kw}
+    return floatsys.fit_radiation(args.pop("hydro", hydro), **args)
+
+
+_FIT_HYDRO: dict[str, Any] = {}
+SPEC["fit_radiation"] = (_fit, {
+    "hydro": ["abc", 3], "dofs": [["nope.heave"], "abc"], "tolerance": POSITIVE,
+    "max_order": [0, -1, 2.5, "abc"], "t_end": POSITIVE, "dt": POSITIVE,
+    "method": ["bogus"], "skip_threshold": NONNEG, "enforce_passivity": FLAG,
+    "refit": ["bogus"], "tail": ["bogus"],
+}, {})
+
+
+def _export(**kw: Any) -> Any:
+    args = {"path": _EXPORT_DIR["d"] / "m.fmu", **kw}
+    return floatsys.export_fmu(args.pop("system", _system()), args.pop("path"), **args)
+
+
+_EXPORT_DIR: dict[str, Path] = {}
+SPEC["export_fmu"] = (_export, {
+    "system": ["abc"], "path": [NOT_A_DIR / "m.fmu"], "fmi_version": ["1.0", 2],
+    "solver": ["bogus"], "rtol": POSITIVE, "atol": POSITIVE, "rk4_step": POSITIVE,
+    "model_identifier": ["1 bad name!"], "build_dir": [3], "stop_time": POSITIVE,
+    "step_size": POSITIVE,
+}, {})
+
+#: (callable, parameter, repr of the bad value) -> why it currently fails (see the report).
+KNOWN: dict[tuple[str, str, str], str] = {
+    ('Body', 'fixed', "'no'"):
+        "bodies.py Body: fixed='no' accepted silently",
+    ('Body', 'fixed', '2'):
+        'bodies.py Body: fixed=2 accepted silently',
+    ('Body', 'active_dofs', '3'):
+        'bodies.py Body: active_dofs=3 bare TypeError: "\'int\' object is not iterable"',
+    ('Body', 'drag_in_still_water', "'no'"):
+        "bodies.py Body: drag_in_still_water='no' accepted silently",
+    ('Body', 'drag_in_still_water', '2'):
+        'bodies.py Body: drag_in_still_water=2 accepted silently',
+    ('Tether', 'stiffness', "'abc'"):
+        'connections.py Tether: stiffness=\'abc\' bare ValueError: "could not convert string to f…',
+    ('Tether', 'damping', "'abc'"):
+        'connections.py Tether: damping=\'abc\' bare ValueError: "could not convert string to flo…',
+    ('Tether', 'natural_length', "'abc'"):
+        'connections.py Tether: natural_length=\'abc\' bare ValueError: "could not convert string…',
+    ('Tether', 'slack', "'no'"):
+        "connections.py Tether: slack='no' accepted silently",
+    ('Tether', 'slack', '2'):
+        'connections.py Tether: slack=2 accepted silently',
+    ('Tether', 'slack_smoothing', "'abc'"):
+        'connections.py Tether: slack_smoothing=\'abc\' bare ValueError: "could not convert strin…',
+    ('LinearPTO', 'damping', "'abc'"):
+        'connections.py LinearPTO: damping=\'abc\' bare ValueError: "could not convert string to …',
+    ('LinearPTO', 'stiffness', "'abc'"):
+        'connections.py LinearPTO: stiffness=\'abc\' bare ValueError: "could not convert string t…',
+    ('System', 'hydro', "'file.nc'"):
+        "system.py System: hydro='file.nc' accepted silently",
+    ('System', 'hydro', '3'):
+        'system.py System: hydro=3 accepted silently',
+    ('System', 'radiation_fit', "'abc'"):
+        "system.py System: radiation_fit='abc' accepted silently",
+    ('System', 'wave', "'regular'"):
+        "system.py System: wave='regular' accepted silently",
+    ('System', 'wave', '3'):
+        'system.py System: wave=3 accepted silently',
+    ('System', 'rho', "'abc'"):
+        'system.py System: rho=\'abc\' bare ValueError: "could not convert string to float: \'abc…',
+    ('System', 'tethers', '[3]'):
+        'system.py System: tethers=[3] bare AttributeError: "\'int\' object has no attribute \'na…',
+    ('System', 'ptos', '[3]'):
+        'system.py System: ptos=[3] bare AttributeError: "\'int\' object has no attribute \'name…',
+    ('System', 'g', "'abc'"):
+        'system.py System: g=\'abc\' bare ValueError: "could not convert string to float: \'abc\'"',
+    ('System', 'rho_air', 'nan'):
+        'system.py System: rho_air=nan accepted silently',
+    ('System', 'rho_air', 'inf'):
+        'system.py System: rho_air=inf accepted silently',
+    ('System', 'rho_air', '-1.0'):
+        'system.py System: rho_air=-1.0 accepted silently',
+    ('System', 'rho_air', "'abc'"):
+        'system.py System: rho_air=\'abc\' bare ValueError: "could not convert string to float: …',
+    ('System', 'wind_speed', 'nan'):
+        'system.py System: wind_speed=nan accepted silently',
+    ('System', 'wind_speed', 'inf'):
+        'system.py System: wind_speed=inf accepted silently',
+    ('System', 'wind_speed', "'abc'"):
+        'system.py System: wind_speed=\'abc\' bare ValueError: "could not convert string to float…',
+    ('System', 'wind_direction', 'nan'):
+        'system.py System: wind_direction=nan accepted silently',
+    ('System', 'wind_direction', 'inf'):
+        'system.py System: wind_direction=inf accepted silently',
+    ('System', 'wind_direction', "'abc'"):
+        'system.py System: wind_direction=\'abc\' bare ValueError: "could not convert string to f…',
+    ('System', 'coupling', "'no'"):
+        "system.py System: coupling='no' accepted silently",
+    ('System', 'coupling', '2'):
+        'system.py System: coupling=2 accepted silently',
+    ('System', 'excitation_horizon', "'abc'"):
+        'system.py System: excitation_horizon=\'abc\' bare ValueError: "could not convert string …',
+    ('System', 'excitation_dt', "'abc'"):
+        'system.py System: excitation_dt=\'abc\' bare ValueError: "could not convert string to fl…',
+    ('System', 'excitation_irf_window', "'abc'"):
+        'system.py System: excitation_irf_window=\'abc\' bare ValueError: "could not convert stri…',
+    ('System', 'name', "''"):
+        "system.py System: name='' accepted silently",
+    ('System', 'name', '3'):
+        'system.py System: name=3 accepted silently',
+    ('fit_radiation', 'hydro', "'abc'"):
+        'hydro/prony.py fit_radiation: hydro=\'abc\' bare TypeError: "string indices must be inte…',
+    ('fit_radiation', 'hydro', '3'):
+        'hydro/prony.py fit_radiation: hydro=3 bare TypeError: "\'int\' object is not subscriptab…',
+    ('fit_radiation', 'tolerance', "'abc'"):
+        'hydro/prony.py fit_radiation: tolerance=\'abc\' bare TypeError: "\'<\' not supported bet…',
+    ('fit_radiation', 'max_order', '2.5'):
+        'hydro/prony.py fit_radiation: max_order=2.5 bare TypeError: "\'float\' object cannot be …',
+    ('fit_radiation', 'max_order', "'abc'"):
+        'hydro/prony.py fit_radiation: max_order=\'abc\' bare TypeError: "\'<\' not supported bet…',
+    ('fit_radiation', 't_end', 'nan'):
+        "hydro/prony.py fit_radiation: t_end=nan bare ValueError: 'cannot convert float NaN to in…",
+    ('fit_radiation', 't_end', 'inf'):
+        "hydro/prony.py fit_radiation: t_end=inf bare ValueError: 'cannot convert float NaN to in…",
+    ('fit_radiation', 't_end', "'abc'"):
+        'hydro/prony.py fit_radiation: t_end=\'abc\' bare TypeError: "\'<=\' not supported betwee…',
+    ('fit_radiation', 'dt', 'nan'):
+        "hydro/prony.py fit_radiation: dt=nan bare ValueError: 'cannot convert float NaN to integ…",
+    ('fit_radiation', 'dt', 'inf'):
+        "hydro/prony.py fit_radiation: dt=inf HydroDataError does not name dt: 'radiation_irf: t …",
+    ('fit_radiation', 'dt', "'abc'"):
+        'hydro/prony.py fit_radiation: dt=\'abc\' bare TypeError: "\'<=\' not supported between i…',
+    ('fit_radiation', 'skip_threshold', 'nan'):
+        'hydro/prony.py fit_radiation: skip_threshold=nan accepted silently',
+    ('fit_radiation', 'skip_threshold', 'inf'):
+        'hydro/prony.py fit_radiation: skip_threshold=inf accepted silently',
+    ('fit_radiation', 'skip_threshold', '-1.0'):
+        'hydro/prony.py fit_radiation: skip_threshold=-1.0 accepted silently',
+    ('fit_radiation', 'skip_threshold', "'abc'"):
+        'hydro/prony.py fit_radiation: skip_threshold=\'abc\' bare TypeError: "can\'t multiply se…',
+    ('fit_radiation', 'enforce_passivity', "'no'"):
+        "hydro/prony.py fit_radiation: enforce_passivity='no' accepted silently",
+    ('fit_radiation', 'enforce_passivity', '2'):
+        'hydro/prony.py fit_radiation: enforce_passivity=2 accepted silently',
+    ('export_fmu', 'path', "PosixPath('/etc/hostname/m.fmu')"):
+        'fmu/export.py export_fmu: path=PosixPath(\'/etc/hostname/m.fmu bare FileExistsError: "[E…',
+    ('export_fmu', 'rtol', "'abc'"):
+        'fmu/export.py export_fmu: rtol=\'abc\' bare TypeError: "\'<\' not supported between inst…',
+    ('export_fmu', 'atol', "'abc'"):
+        'fmu/export.py export_fmu: atol=\'abc\' bare TypeError: "\'<\' not supported between inst…',
+    ('export_fmu', 'rk4_step', 'inf'):
+        'fmu/export.py export_fmu: rk4_step=inf accepted silently',
+    ('export_fmu', 'rk4_step', "'abc'"):
+        'fmu/export.py export_fmu: rk4_step=\'abc\' bare TypeError: "\'>\' not supported between …',
+    ('export_fmu', 'build_dir', '3'):
+        "fmu/export.py export_fmu: build_dir=3 bare TypeError: 'expected str, bytes or os.PathLik…",
+    ('export_fmu', 'stop_time', 'nan'):
+        'fmu/export.py export_fmu: stop_time=nan accepted silently',
+    ('export_fmu', 'stop_time', 'inf'):
+        'fmu/export.py export_fmu: stop_time=inf accepted silently',
+    ('export_fmu', 'stop_time', '-1.0'):
+        'fmu/export.py export_fmu: stop_time=-1.0 accepted silently',
+    ('export_fmu', 'stop_time', '0.0'):
+        'fmu/export.py export_fmu: stop_time=0.0 accepted silently',
+    ('export_fmu', 'stop_time', "'abc'"):
+        'fmu/export.py export_fmu: stop_time=\'abc\' bare ValueError: "could not convert string t…',
+    ('export_fmu', 'step_size', 'nan'):
+        'fmu/export.py export_fmu: step_size=nan accepted silently',
+    ('export_fmu', 'step_size', 'inf'):
+        'fmu/export.py export_fmu: step_size=inf accepted silently',
+    ('export_fmu', 'step_size', '-1.0'):
+        'fmu/export.py export_fmu: step_size=-1.0 accepted silently',
+    ('export_fmu', 'step_size', '0.0'):
+        'fmu/export.py export_fmu: step_size=0.0 accepted silently',
+    ('export_fmu', 'step_size', "'abc'"):
+        'fmu/export.py export_fmu: step_size=\'abc\' bare ValueError: "could not convert string t…',
+}
+
+
+def _cases() -> list[Any]:
+    out = []
+    for name, (_, bad, _) in SPEC.items():
+        for field, values in bad.items():
+            for value in values:
+                key = (name, field, repr(value))
+                marks = [pytest.mark.xfail(strict=True, reason=KNOWN[key])] if key in KNOWN \
+                    else []
+                out.append(pytest.param(name, field, value, id=f"{name}-{field}-{value!r}"[:80],
+                                        marks=marks))
+    return out
+
+
+@pytest.fixture(autouse=True)
+def _export_dir(tmp_path: Path) -> None:
+    _EXPORT_DIR["d"] = tmp_path
+
+
+def _public_parameters(name: str) -> list[str]:
+    obj = {"simulate": "simulate", "sweep": "sweep"}.get(name, name)
+    fn = getattr(floatsys, obj)
+    if name == "sweep":
+        from floatsys.sweep import sweep as fn
+    elif name == "simulate":
+        from floatsys.simulate import simulate as fn
+    return [p for p in inspect.signature(fn).parameters if p not in ("self",)]
+
+
+@pytest.mark.parametrize("name", sorted(SPEC))
+def test_every_parameter_is_covered(name: str):
+    _, bad, exempt = SPEC[name]
+    missing = set(_public_parameters(name)) - set(bad) - set(exempt)
+    assert not missing, f"{name}: parameters without bad values in this meta-test: {missing}"
+
+
+@pytest.mark.parametrize(("name", "field", "value"), _cases())
+def test_bad_value_is_rejected_with_the_field_named(name: str, field: str, value: Any):
+    call = SPEC[name][0]
+    named = field
+    if isinstance(value, Named):
+        value, named = value.value, value.field
+    with pytest.raises(FloatsysError) as err:
+        call(**{field: value})
+    assert named.lower() in str(err.value).lower(), \
+        f"the error does not name {named!r}: {err.value}"
+
+
+# ----------------------------------------------------------------------------- CLI
+
+TINY = textwrap.dedent('''
+    from floatsys import Body, LinearPTO, RegularWave, System
+
+
+    def build(*, wave="regular", height=1.0, period=6.0, tf=None, dt=None, solver=None,
+              radiation=None, **_):
+        body = Body(name="b", mass=1000.0, S=5.0, displacement=1.0, active_dofs=("heave",))
+        s = System([body], wave=RegularWave(amplitude=height / 2, period=period),
+                   ptos=[LinearPTO(name="pto", body_a="b", damping=1e3)], rho=1025.0, g=9.81,
+                   name="tiny")
+        s.run_defaults = {"tf": tf or 2.0, "dt": dt or 0.1, "solver": solver or "rk4"}
+        return s
+''')
+
+CLI_CASES = [
+    ("run", ["--tf", "-1"], "tf"), ("run", ["--dt", "0"], "dt"), ("run", ["--tf", "nan"], "tf"),
+    ("run", ["--height", "-1"], "height"), ("run", ["--period", "0"], "period"),
+    ("run", ["--out", "/etc/hostname/r.nc"], "r.nc"), ("run", ["--Hs", "2"], "Hs"),
+    ("run", ["--solver", "bogus"], "--solver"),
+    ("sweep", ["--grid", "pto.damping=abc", "--tf", "2", "--dt", "0.1"], "pto.damping"),
+    ("sweep", ["--grid", "nope=1", "--tf", "2", "--dt", "0.1"], "nope"),
+    ("sweep", ["--grid", "pto.damping=1", "--tf", "nan", "--dt", "0.1"], "tf"),
+    ("sweep", ["--grid", "pto.damping=1", "--tf", "2", "--dt", "0.1", "--seeds", "0"],
+     "seeds"),
+    ("sweep", ["--grid", "pto.damping=1", "--tf", "2", "--dt", "0.1", "--resume"], "resume"),
+    ("fmu", ["--out", "/etc/hostname/m.fmu"], "m.fmu"),
+    ("fmu", ["--out", "{tmp}/m.fmu", "--rtol", "-1"], "rtol"),
+    ("fmu", ["--out", "{tmp}/m.fmu", "--rk4-step", "0"], "rk4_step"),
+    ("ocp", ["--bounds", "5", "1"], "bounds"), ("ocp", ["--horizon", "-1"], "horizon"),
+    ("ocp", ["--damper", "nope"], "nope"),
+    ("hydro", ["/no/such/file.out"], "file.out"), ("fit", ["/no/such/file.out"], "file.out"),
+    ("fit", ["{hydro}", "--tolerance", "-1"], "tolerance"),
+    ("hydro", ["{hydro}", "--rho", "-1"], "rho"),
+    ("bem", ["--resolution", "-1", "--out", "{tmp}/bem"], "resolution"),
+    ("bem", ["--n-omega", "0", "--out", "{tmp}/bem"], "n_omega"),
+]
+KNOWN_CLI: dict[tuple[str, str], str] = {
+    ("fmu", "--out /etc/hostname/m.fmu"):
+        "fmu/export.py: an --out under a regular file raises a bare FileExistsError (mkdir)",
+}
+
+
+def _cli_params() -> list[Any]:
+    out = []
+    for cmd, argv, field in CLI_CASES:
+        key = (cmd, " ".join(argv))
+        marks = [pytest.mark.xfail(strict=True, reason=KNOWN_CLI[key])] if key in KNOWN_CLI \
+            else []
+        out.append(pytest.param(cmd, argv, field, id=f"{cmd} {' '.join(argv)}", marks=marks))
+    return out
+
+
+@pytest.mark.parametrize(("cmd", "argv", "field"), _cli_params())
+def test_cli_rejects_bad_values_naming_the_field(cmd, argv, field, tmp_path, capsys):
+    from conftest import shared_file
+
+    from floatsys.cli import main
+
+    model = tmp_path / "tiny.py"
+    model.write_text(TINY)
+    subst = {"{tmp}": str(tmp_path)}
+    if any("{hydro}" in a for a in argv):
+        subst["{hydro}"] = str(shared_file("HydroChrono/demos/sphere/hydroData/sphere.h5"))
+    args = [a for a in argv]
+    for k, v in subst.items():
+        args = [a.replace(k, v) for a in args]
+    full = [cmd, *([str(model)] if cmd in ("run", "sweep", "fmu", "ocp") else []), *args]
+    if cmd == "sweep":
+        full += ["--scheduler", "serial", "--no-progress"]
+    try:
+        rc = main(full)
+    except FloatsysError:
+        raise
+    except SystemExit as exc:  # argparse rejected the value itself (exit code 2)
+        rc = exc.code
+    err = capsys.readouterr().err
+    assert rc in (1, 2), f"exit code {rc}; stderr: {err}"
+    assert field in err, f"stderr does not name {field!r}: {err}"
+    assert "Traceback" not in err
