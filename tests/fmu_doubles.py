@@ -111,3 +111,26 @@ class StiffOscillator:
 
     def model(self, radiation: str = "state_space") -> StiffOscillator:
         return self
+
+
+class BlowUp:
+    """x' = x^2, x(0) = 1: the solution leaves every bound at t = 1 (the solver must fail
+    cleanly, with a message, not crash or hang)."""
+
+    name = "blow_up"
+    radiation = "state_space"
+
+    def __init__(self) -> None:
+        t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 1), ca.SX.sym("u", 0), ca.SX.sym("p", 0)
+        self.t, self.x, self.u, self.p, self.f_mem = t, x, u, p, None
+        self.ode = ca.Function("ode", [t, x, u, p], [x**2])
+        self.output = ca.Function("output", [t, x, u, p], [x])
+        self.states = [Sig("body.heave", "m", "Position", 1.0, 1.0)]
+        self.inputs: list[Sig] = []
+        self.parameters: list[Sig] = []
+        self.outputs = [Sig("body.heave", "m", "Position")]
+        self.x0 = np.array([1.0])
+        self.p0 = np.zeros(0)
+
+    def model(self, radiation: str = "state_space") -> BlowUp:
+        return self

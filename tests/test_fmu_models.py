@@ -144,3 +144,26 @@ def test_zero_wave_period_is_an_error_with_a_message(exported):
         assert i.errors(), "a zero period must be refused with a log message"
     finally:
         i.fmu.freeInstance()
+
+
+def test_slack_tether_does_not_stall_the_solver(exported):
+    """The tether goes slack every wave; even without smoothing the adaptive solver goes on."""
+    system, fmu = exported
+    if "tether.slack_smoothing" not in {s.name for s in system.model().parameters}:
+        pytest.skip("no tether in this model")
+    steps = {}
+    for smoothing in (None, 0.0):
+        i = Logged(fmu, logging_on=True)
+        try:
+            i.start(**({} if smoothing is None else {"tether.slack_smoothing": smoothing}))
+            tension = []
+            for k in range(round(TF / DT)):
+                i.fmu.doStep(k * DT, DT)
+                tension.append(i.get("tether.tension")[0])
+            i.fmu.terminate()
+            stats = next(m for _, m in i.messages if "accepted steps" in m)
+            steps[smoothing] = int(stats.split(":")[1].split()[0])
+        finally:
+            i.fmu.freeInstance()
+        assert min(tension) < 1e-3 * max(tension)  # it does go slack
+    assert steps[0.0] < 2 * steps[None], steps

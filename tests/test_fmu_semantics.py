@@ -214,3 +214,28 @@ def test_two_different_fmus_in_one_process(unzipped, tmp_path):
     finally:
         a.fmu.freeInstance()
         b.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("method", [0, 1])
+def test_solution_blow_up_is_an_error_with_a_message(tmp_path, method):
+    from fmu_doubles import BlowUp
+
+    fmu = export_fmu(BlowUp(), tmp_path / "blow.fmu", build_dir=tmp_path / "b")
+    i = Logged(fmu)
+    try:
+        i.fmu.setupExperiment(startTime=0.0)
+        i.fmu.setInteger([i.vr["solver.method"]], [method])
+        i.fmu.enterInitializationMode()
+        i.fmu.exitInitializationMode()
+        i.fmu.doStep(0.0, 0.5)  # x(0.5) = 2: fine
+        assert i.get("body.heave")[0] == pytest.approx(2.0, rel=1e-5)
+        _fails(i, i.fmu.doStep, 0.5, 1.0, match="t = ")
+        assert any(w in i.errors()[-1] for w in ("underflow", "not finite", "non-finite"))
+        # the instance is now in the error state: only reset helps
+        _fails(i, i.fmu.doStep, 1.5, 0.1, match="not allowed in error")
+        i.fmu.reset()
+        i.start()
+        i.fmu.doStep(0.0, 0.5)
+        assert i.get("body.heave")[0] == pytest.approx(2.0, rel=1e-5)
+    finally:
+        i.fmu.freeInstance()
