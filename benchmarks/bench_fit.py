@@ -38,11 +38,13 @@ CASES = [
     ("RM3 (.out)", SHARED / "WEC-Sim/examples/BEMIO/WAMIT/RM3/rm3.out", 1000.0),
     ("IEA-15 semi (.out)", SHARED / "IEA-15-240-RWT/OpenFAST/IEA-15-240-RWT-UMaineSemi/HydroData/"
      "IEA-15-240-RWT-UMaineSemi_1stOrder.out.wamit", None),
-    ("buoy (wamit_results)", REPO / "wamit_results/buoy/buoy.1", None),
+    ("buoy (wamit_results)", REPO / "wamit_results/buoy/buoy.1", 1025.0),
 ]
+#: gravity where the file states none (the buoy's WAMIT numeric files; see its README)
+GRAVITY = {"buoy (wamit_results)": 9.81}
 
 
-def _read(path: Path, rho: float | None):
+def _read(path: Path, rho: float | None, g: float | None = None):
     """read_hydro; data that validate_hydro rejects (asymmetric BEM output) are read without
     validation, and that is said in the table."""
     from floatsys.errors import HydroDataError
@@ -51,12 +53,13 @@ def _read(path: Path, rho: float | None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            return read_hydro(path, rho=rho), ""
+            return read_hydro(path, rho=rho, g=g), ""
         except HydroDataError as exc:
             from floatsys.io.wamit import read_wamit_numeric, read_wamit_out
 
             reader = read_wamit_out if ".out" in path.name else read_wamit_numeric
-            return reader(path, rho=rho, validate=False), f"unvalidated: {str(exc)[-60:]}"
+            return (reader(path, rho=rho, g=g, validate=False),
+                    f"unvalidated: {str(exc)[-60:]}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         if not path.exists():
             print(f"{name:<22s} skipped: {path} not present")
             continue
-        hydro, note = _read(path, rho)
+        hydro, note = _read(path, rho, GRAVITY.get(name))
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             start = time.perf_counter()

@@ -130,7 +130,7 @@ def test_bad_arguments_are_errors():
 
 def test_tolerance_not_met_warns():
     hydro = synthetic_hydro(np.linspace(0.02, 30, 1500), {(2, 2): physical_kernel()})
-    with pytest.warns(FitWarning, match="not reached"):
+    with pytest.warns(FitWarning, match="not met"):
         fit_radiation(hydro, tolerance=1e-12, max_order=2)
 
 

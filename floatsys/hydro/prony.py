@@ -440,15 +440,6 @@ def fit_radiation(
             tolerance=tolerance, max_order=max_order, refit=refit,
         )
         skipped[i, j] = skipped[j, i] = False
-    not_met = [f"{dofs[i]}/{dofs[j]} (1 - R2 of K {1 - f.r2_k:.2g})"
-               for (i, j), f in fits.items() if not f.converged]
-    if not_met:
-        warnings.warn(
-            f"fit_radiation: tolerance {tolerance:g} not reached at max_order={max_order} for "
-            + ", ".join(not_met) + "; the best order was kept",
-            FitWarning,
-            stacklevel=2,
-        )
     model = assemble(dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
     iterations = 0
     if not model.is_passive:
@@ -457,7 +448,17 @@ def fit_radiation(
         else:
             warn_not_passive(model)
     if iterations:
-        _rescore(fits, model, k_all, dt, w, b_all, a_all)
+        _rescore(fits, model, k_all, dt, w, b_all, a_all, tolerance)
+    not_met = [f"{dofs[i]}/{dofs[j]} (1 - R2 of K {1 - f.r2_k:.2g})"
+               for (i, j), f in fits.items() if not f.converged]
+    if not_met:
+        after = " (R2 of the passivity-corrected model)" if iterations else ""
+        warnings.warn(
+            f"fit_radiation: tolerance {tolerance:g} not met (max_order={max_order}) for "
+            + ", ".join(not_met) + f"{after}; the best order was kept",
+            FitWarning,
+            stacklevel=2,
+        )
     report = _report(dofs, fits, skipped, model, tolerance, iterations, irf)
     report["t_fit"] = (("influenced_dof", "radiating_dof"),
                        np.array([[fits[(min(a, b), max(a, b))].n_samples * dt
@@ -499,8 +500,9 @@ def _rescore(
     w: np.ndarray,
     b_all: np.ndarray,
     a_all: np.ndarray,
+    tolerance: float,
 ) -> None:
-    """Recompute the R² of every pair from the final (passivity-corrected) model."""
+    """Recompute the R² (and tolerance flag) of every pair from the final, corrected model."""
     h = model.frequency_response(w)
     n_max = max(f.n_samples for f in fits.values())
     k_model = model.impulse_response(dt * np.arange(n_max))
@@ -509,6 +511,7 @@ def _rescore(
         f.r2_k = _r2(k_all[:n, i, j], k_model[:n, i, j])
         f.r2_b = _r2(b_all[:, i, j], h[:, i, j].real)
         f.r2_a = _r2(a_all[:, i, j], h[:, i, j].imag / w)
+        f.converged = (1 - f.r2_k) <= tolerance
 
 
 def _report(

@@ -408,9 +408,9 @@ def enforce_passivity(
     around the minima) where a group's scaled ``lambda_min`` is negative gives a linear
     constraint ``u^T S G(w; C + dC) S u >= -overshoot * lambda_min`` (u: its eigenvector, S the
     fixed diagonal scaling); the perturbation minimises
-    ``sum_pairs ||dK_pair||^2_L2 / ||K_pair||^2_L2`` subject to them (the L2 norms are exact
-    through each block's controllability Gramian), a least-distance problem solved by NNLS.
-    Poles are kept.
+    ``sum_pairs ||dK_ij||^2_L2 / (||K_ii||_L2 ||K_jj||_L2)`` subject to them (the L2 norms are
+    exact through each block's controllability Gramian), a least-distance problem solved by
+    NNLS. Poles are kept.
 
     Returns
     -------
@@ -442,7 +442,10 @@ def enforce_passivity(
     q_inv_half = np.zeros((n_par, n_par))
     for p in pairs:
         o, n = offsets[p], rep[p].stop - rep[p].start
-        q = grams[p] / norms[p]
+        # absolute change of K_ij in units of the diagonals (as S G S): a noisy small coupling
+        # is then cheaper to correct than a large diagonal kernel
+        i, j = p
+        q = grams[p] / np.sqrt(norms.get((i, i), norms[p]) * norms.get((j, j), norms[p]))
         lam_q, vec_q = np.linalg.eigh(q)
         lam_q = np.maximum(lam_q, 1e-12 * lam_q.max())
         q_inv_half[o:o + n, o:o + n] = (vec_q / np.sqrt(lam_q)) @ vec_q.T
