@@ -175,9 +175,23 @@ SPEC["fit_radiation"] = (_fit, {
 }, {})
 
 
+class _ReachedBuild(Exception):
+    """The exporter accepted every value and started the C build (not a FloatsysError)."""
+
+
 def _export(**kw: Any) -> Any:
+    from floatsys.fmu import build
+
+    def no_build(*_: Any, **__: Any) -> None:
+        raise _ReachedBuild("export_fmu accepted the value and started compiling")
+
     args = {"path": _EXPORT_DIR["d"] / "m.fmu", **kw}
-    return floatsys.export_fmu(args.pop("system", _system()), args.pop("path"), **args)
+    saved = build.compile_library
+    build.compile_library = no_build  # the checks come before; compiling would only cost time
+    try:
+        return floatsys.export_fmu(args.pop("system", _system()), args.pop("path"), **args)
+    finally:
+        build.compile_library = saved
 
 
 _EXPORT_DIR: dict[str, Path] = {}
@@ -457,8 +471,6 @@ def test_cli_rejects_bad_values_naming_the_field(cmd, argv, field, tmp_path, cap
         full += ["--scheduler", "serial", "--no-progress"]
     try:
         rc = main(full)
-    except FloatsysError:
-        raise
     except SystemExit as exc:  # argparse rejected the value itself (exit code 2)
         rc = exc.code
     err = capsys.readouterr().err

@@ -190,6 +190,16 @@ def _dry_run(system: Any, model: Any, settings: worker.Settings) -> None:
         raise
 
 
+def _check_scheduler(scheduler: Any) -> None:
+    if scheduler is None or type(scheduler).__name__ == "Client":
+        return
+    if isinstance(scheduler, str) and (scheduler == "serial" or scheduler.startswith(
+            ("tcp://", "tls://", "inproc://", "ws://"))):
+        return
+    raise SweepError(f"scheduler: expected None, 'serial', an address such as tcp://host:8786 "
+                     f"or a distributed.Client, got {scheduler!r}")
+
+
 class _Runner:
     """Runs tasks serially or on Dask; yields records as they finish."""
 
@@ -362,6 +372,9 @@ def sweep(
         raise SweepError(f"retries: expected an integer >= 0, got {retries!r}")
     if model_overrides is not None and not isinstance(model_overrides, Mapping):
         raise SweepError(f"model_overrides: expected a mapping, got {model_overrides!r}")
+    _check_scheduler(scheduler)
+    if out is not None and not Path(out).parent.is_dir():
+        raise SweepError(f"out: {out}: directory {Path(out).parent} does not exist")
     source, description = _source(system_or_model, dict(model_overrides or {}), g)
     if source.kind == "system" and len(seed_list) > 1:
         raise SweepError("seeds: a ready System has one wave realisation; pass a model name or "
