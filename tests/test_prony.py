@@ -185,3 +185,33 @@ def test_rm3_coupling_pairs_are_fitted():
     # float-spar heave coupling damping within 5 % of its peak (R2_K tolerance 1e-3 and the
     # passivity correction)
     assert np.abs(h[:, i, j].real - b).max() < 0.05 * np.abs(b).max()
+
+
+def test_example_buoy_heave_order_vs_reference():
+    """DESIGN reference (2.5 m cylinder heave, matrix pencil): R² 0.9998 at order 4, 0.99999 at 6.
+
+    The project's own Capytaine run of that buoy has negative damping of 3 % of the peak at the
+    top of its band (clipped) and a low-level ringing of K that no low-order model follows: the
+    R² of this data levels off near 0.9999 (for any window length or constraint), so order 6
+    is required to reach the reference's order-4 figure, and order 4 to be within 5x of its
+    deficit.
+    """
+    from conftest import REPO
+
+    path = REPO / "wamit_results" / "buoy" / "buoy.1"
+    if not path.exists():
+        pytest.skip(f"{path} not generated (floatsys bem)")
+    from floatsys.io.dispatch import read_hydro
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = read_hydro(path, rho=1025.0, g=9.81)
+        heave = [str(d) for d in hydro["influenced_dof"].values if str(d).endswith(".heave")]
+        r2 = {}
+        for order in (4, 6):
+            fit = fit_radiation(hydro, dofs=heave, max_order=order, tolerance=1e-9)
+            assert int(fit.report["order"][0, 0]) == order
+            r2[order] = float(fit.report["r2_K"][0, 0])
+    assert 1 - r2[4] < 5 * (1 - 0.9998)
+    assert r2[6] >= 0.9998
+    assert r2[6] > r2[4]
