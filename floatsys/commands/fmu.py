@@ -25,8 +25,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--fmi", choices=("2", "3"), default="2", help="FMI version (default 2)")
     p.add_argument("--solver", choices=("rosenbrock", "rk4"), default="rosenbrock",
                    help="default embedded solver (FMU parameter solver.method)")
-    p.add_argument("--rtol", type=float, default=1e-6, help="default relative tolerance")
-    p.add_argument("--atol", type=float, default=1e-8,
+    p.add_argument("--rtol", type=float, default=1e-7, help="default relative tolerance")
+    p.add_argument("--atol", type=float, default=1e-9,
                    help="default absolute tolerance (units of each state's nominal value)")
     p.add_argument("--rk4-step", type=float, default=0.01, help="default RK4 step (s)")
     p.add_argument("--identifier", help="model identifier (C name of the binary)")
