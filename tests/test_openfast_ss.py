@@ -14,7 +14,9 @@ from floatsys.hydro.prony import FitWarning, fit_radiation
 from floatsys.io.openfast_ss import read_ss, write_ss
 
 
-def _fit():
+@pytest.fixture(scope="module")
+def fitted():
+    """One fitted synthetic model (surge, heave, pitch; surge-pitch coupling) for the module."""
     p, r = physical_kernel()
     p2 = np.array([-0.5 + 0.8j, -0.5 - 0.8j, -1.2])
     r2 = np.array([4e4 + 2e4j, 4e4 - 2e4j, 0.0])
@@ -23,8 +25,8 @@ def _fit():
     return fit_radiation(synthetic_hydro(np.linspace(0.02, 30, 1500), pairs))
 
 
-def test_round_trip(tmp_path):
-    fit = _fit()
+def test_round_trip(tmp_path, fitted):
+    fit = fitted
     path = write_ss(fit, tmp_path / "model.ss")
     lines = path.read_text().splitlines()
     assert lines[1].split()[:6] == ["1"] * 6  # the model's DOFs (sway, roll, yaw: no states)
@@ -39,8 +41,8 @@ def test_round_trip(tmp_path):
     assert sum(per) == fit.n_states and per[1] == per[3] == per[5] == 0
 
 
-def test_subset_written_with_disabled_dofs(tmp_path):
-    heave = _fit().restrict(["b.heave"])
+def test_subset_written_with_disabled_dofs(tmp_path, fitted):
+    heave = fitted.restrict(["b.heave"])
     path = write_ss(heave, tmp_path / "heave.ss")
     assert path.read_text().splitlines()[1].split()[:6] == ["0", "0", "1", "0", "0", "0"]
     back = read_ss(path, body_names=["b"])
@@ -63,14 +65,13 @@ def test_iea15_file_reads_with_lf_and_crlf(tmp_path):
 
 
 def _iea_hydro():
-    from floatsys.io.wamit import read_wamit_numeric
+    from floatsys.io.dispatch import read_hydro
 
     with warnings.catch_warnings():
+        # B15 and B51 of the file differ by up to ~15 % at a few frequencies (reported by
+        # validate_hydro); the fit uses the symmetric part
         warnings.simplefilter("ignore")
-        # validate=False: the file's B15 and B51 differ by up to ~15 % at a few frequencies,
-        # which validate_hydro rejects; the fit uses the symmetric part
-        return read_wamit_numeric(shared_file(IEA15_NUMERIC), rho=1025.0, g=9.80665,
-                                  validate=False)
+        return read_hydro(shared_file(IEA15_NUMERIC), rho=1025.0, g=9.80665)
 
 
 def test_iea15_sign_and_units_against_the_wamit_data():
@@ -134,10 +135,10 @@ def test_iea15_our_fit_vs_hydrodyn_fit_in_the_frequency_domain():
         assert e_ours < 1.1 * e_ss, (i, j, e_ours, e_ss)
 
 
-def test_read_errors_name_file_line_and_field(tmp_path):
+def test_read_errors_name_file_line_and_field(tmp_path, fitted):
     with pytest.raises(MissingHydroFileError):
         read_ss(tmp_path / "none.ss")
-    good = write_ss(_fit(), tmp_path / "m.ss").read_text().splitlines()
+    good = write_ss(fitted, tmp_path / "m.ss").read_text().splitlines()
     cases = {
         "flags.ss": (1, "1 1 2 0 0 0 %Enabled DoFs", ":2: Enabled DoFs"),
         "count.ss": (3, "14 14 6 10 10 6", ":4: Radiation States per DoF"),

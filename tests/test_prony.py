@@ -162,14 +162,12 @@ def test_oes_sphere_fit_reproduces_a_and_b():
 
 
 def test_rm3_coupling_pairs_are_fitted():
-    from floatsys.io.wamit import read_wamit_numeric
-
     path = shared_file(RM3_NUMERIC)
     with warnings.catch_warnings():
+        # the RM3 file has a 30 % sway-roll added-mass asymmetry (reported by validate_hydro);
+        # the fit uses the symmetric part and reports the damping asymmetry
         warnings.simplefilter("ignore")
-        # the RM3 file has a 30 % sway-roll asymmetry that validate_hydro rejects; the fit uses
-        # the symmetric part and reports the asymmetry
-        hydro = read_wamit_numeric(path, rho=1000.0, validate=False)
+        hydro = _read(path, 1000.0)
         dofs = [str(d) for d in hydro["influenced_dof"].values
                 if str(d).rsplit(".", 1)[1] in ("surge", "heave", "pitch")]
         assert len(dofs) == 6
