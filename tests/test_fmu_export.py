@@ -10,7 +10,7 @@ from fmu_doubles import HeaveBuoy, StiffOscillator
 from fmu_support import reference
 
 from floatsys.errors import FMUError
-from floatsys.fmu.export import export_fmu
+from floatsys.fmu.export import FMUOptionError, export_fmu
 from floatsys.fmu.validate import fmpy_problems, fmutool_available, fmutool_problems
 
 TF, DT = 60.0, 0.1
@@ -128,13 +128,25 @@ def test_tolerance_parameter_controls_the_error(buoy, fmu2):
     assert errs[1] < errs[0] / 100
 
 
-def test_bad_arguments_raise(buoy, tmp_path):
-    with pytest.raises(FMUError, match="fmi_version"):
-        export_fmu(buoy, tmp_path / "x.fmu", fmi_version="1.0")
-    with pytest.raises(FMUError, match="solver"):
-        export_fmu(buoy, tmp_path / "x.fmu", solver="euler")
-    with pytest.raises(FMUError, match="rtol"):
-        export_fmu(buoy, tmp_path / "x.fmu", rtol=0.0)
+@pytest.mark.parametrize(("kwargs", "field"), [
+    ({"fmi_version": "1.0"}, "fmi_version"), ({"solver": "euler"}, "solver"),
+    ({"rtol": 0.0}, "rtol"), ({"atol": 1.0}, "atol"), ({"rtol": "abc"}, "rtol"),
+    ({"rk4_step": float("inf")}, "rk4_step"), ({"stop_time": float("nan")}, "stop_time"),
+    ({"step_size": -1.0}, "step_size"), ({"build_dir": 3}, "build_dir"),
+    ({"model_identifier": "1 bad!"}, "model_identifier"),
+])
+def test_bad_arguments_raise_naming_the_field(buoy, tmp_path, kwargs, field):
+    with pytest.raises(FMUOptionError, match=field) as err:
+        export_fmu(buoy, tmp_path / "x.fmu", **kwargs)
+    assert isinstance(err.value, ValueError) and isinstance(err.value, FMUError)
+
+
+def test_bad_path_and_system_raise(buoy, tmp_path):
+    (tmp_path / "file").write_text("")
+    with pytest.raises(FMUOptionError, match="path"):
+        export_fmu(buoy, tmp_path / "file" / "x.fmu")
+    with pytest.raises(FMUOptionError, match="system"):
+        export_fmu("abc", tmp_path / "x.fmu")
 
 
 def test_stiff_system_takes_the_pivoting_lu_path(tmp_path):

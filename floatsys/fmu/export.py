@@ -9,6 +9,8 @@ model header (:mod:`.codegen`) -> the hand-written core, solver and FMI wrapper
 from __future__ import annotations
 
 import hashlib
+import math
+import os
 import re
 import shutil
 import uuid
@@ -32,6 +34,28 @@ WRAPPER = {"2.0": "fmi2_wrapper.c", "3.0": "fmi3_wrapper.c"}
 _NAMESPACE = uuid.UUID("6f1c1a52-3d0e-4d8c-9a55-5a4c0f5e2b17")
 
 
+class FMUOptionError(FMUError, ValueError):
+    """An argument of :func:`export_fmu` has a bad value (also a ``ValueError``)."""
+
+
+def _number(name: str, value: Any, *, below: float | None = None) -> float:
+    """``value`` as a finite float > 0 (and < ``below``); FMUOptionError naming ``name``."""
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    if ok:
+        value = float(value)
+        ok = math.isfinite(value) and value > 0.0 and (below is None or value < below)
+    if not ok:
+        rng = f"in (0, {below:g})" if below is not None else "finite and > 0"
+        raise FMUOptionError(f"{name} = {value!r} must be a number {rng}")
+    return value
+
+
+def _path(name: str, value: Any) -> Path:
+    if not isinstance(value, str | os.PathLike):
+        raise FMUOptionError(f"{name} = {value!r} must be a path")
+    return Path(value)
+
+
 def _identifier(name: str) -> str:
     ident = re.sub(r"\W", "_", name)
     if not ident or ident[0].isdigit():
@@ -45,7 +69,8 @@ def _model_of(system: Any) -> Any:
         return system.model("state_space")
     if hasattr(system, "ode") and hasattr(system, "output"):
         return system
-    raise FMUError(f"cannot export {type(system).__name__}: expected a floatsys System")
+    raise FMUOptionError(f"system: cannot export a {type(system).__name__}; expected a "
+                         "floatsys System")
 
 
 def export_fmu(
@@ -108,23 +133,35 @@ def export_fmu(
 
     Raises
     ------
+    FMUOptionError
+        A bad argument (unknown FMI version or solver, non-positive tolerance, ...), naming it.
     FMUError
-        Unknown FMI version or solver, a model the FMU cannot represent, or a compiler failure.
+        A model the FMU cannot represent, or a compiler failure.
     """
     if fmi_version not in WRAPPER:
-        raise FMUError(f"fmi_version {fmi_version!r}: use '2.0' or '3.0'")
+        raise FMUOptionError(f"fmi_version {fmi_version!r}: use '2.0' or '3.0'")
     if solver not in METHODS:
-        raise FMUError(f"solver {solver!r}: use one of {sorted(METHODS)}")
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if not 0.0 < value < 1.0:
-            raise FMUError(f"{name} = {value} must lie in (0, 1)")
-    if not rk4_step > 0.0:
-        raise FMUError(f"rk4_step = {rk4_step} must be positive")
+        raise FMUOptionError(f"solver {solver!r}: use one of {sorted(METHODS)}")
+    rtol = _number("rtol", rtol, below=1.0)
+    atol = _number("atol", atol, below=1.0)
+    rk4_step = _number("rk4_step", rk4_step)
+    if stop_time is not None:
+        stop_time = _number("stop_time", stop_time)
+    if step_size is not None:
+        step_size = _number("step_size", step_size)
+    path = _path("path", path)
+    if build_dir is not None:
+        build_dir = _path("build_dir", build_dir)
+    for parent in (path.parent, *path.parent.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise FMUOptionError(f"path {path}: {parent} is a file, not a folder")
+            break
     model = _model_of(system)
     name = str(getattr(system, "name", None) or "floatsys_model")
     ident = model_identifier or _identifier(name)
     if not re.fullmatch(r"[A-Za-z_]\w*", ident):
-        raise FMUError(f"model_identifier {ident!r} is not a C identifier")
+        raise FMUOptionError(f"model_identifier {ident!r} is not a C identifier")
     tag = "fmi2" if fmi_version == "2.0" else "fmi3"
     root = Path(build_dir) if build_dir is not None else Path("fmu_build") / f"{ident}-{tag}"
     tree = root / "fmu"  # what goes into the archive
@@ -175,4 +212,4 @@ def export_fmu(
             model_description.fmi3_build_description(ident, c_files)
         )
     (tree / "modelDescription.xml").write_text(xml)
-    return build.pack(tree, Path(path))
+    return build.pack(tree, path)
