@@ -220,7 +220,7 @@ def symmetrise_radiation(ds: xr.Dataset) -> dict[str, str]:
 
     The panel method's A and B are not exactly symmetric; for this buoy the surge-pitch coupling
     (a small term: pitch about a point on the waterline of a shallow cylinder) differs from its
-    transpose by up to ~25 % of sqrt(B11 B55) at 96 panels around, converging only linearly with
+    transpose by up to ~25 % of sqrt(B11 B55) at 64 panels around, converging only linearly with
     panel size. Exact potential flow gives symmetric matrices, so the symmetric part is the
     better estimate; the largest asymmetry found is kept in the returned attributes (and thus in
     the NetCDF) so the treatment is never silent.
@@ -232,16 +232,18 @@ def symmetrise_radiation(ds: xr.Dataset) -> dict[str, str]:
         if list(da["influenced_dof"].values) != list(da["radiating_dof"].values):
             raise ModelError("influenced and radiating DOFs differ", owner="bem", field=name)
         sym = 0.5 * (a + np.swapaxes(a, 1, 2))
-        diag = np.abs(np.einsum("kii->ki", a))
-        scale = np.sqrt(diag[:, :, None] * diag[:, None, :])
-        asym = np.abs(a - np.swapaxes(a, 1, 2))
-        rel = np.where(asym > 1e-6 * np.nanmax(np.abs(a)), asym / np.maximum(scale, 1e-300), 0.0)
-        rel = np.nan_to_num(rel)
+        # Per pair, relative to the pair's diagonal scale over all frequencies; a floor at
+        # 1e-3 of the largest diagonal keeps DOFs with ~zero coefficients (yaw of an
+        # axisymmetric body) from dominating.
+        peak = np.nanmax(np.abs(np.einsum("kii->ki", a)), axis=0)
+        scale = np.maximum(np.sqrt(peak[:, None] * peak[None, :]), 1e-3 * peak.max())
+        rel = np.nan_to_num(np.abs(a - np.swapaxes(a, 1, 2)) / scale)
         k, i, j = np.unravel_index(int(np.argmax(rel)), rel.shape)
         dofs = [str(d) for d in da["influenced_dof"].values]
         notes[f"{name}_symmetrised"] = (
-            f"max |X_ij - X_ji| / sqrt(|X_ii X_jj|) = {rel[k, i, j]:.3g} at {dofs[i]}-{dofs[j]}, "
-            f"omega = {float(da['omega'].values[k]):.4g} rad/s; replaced by (X + X^T)/2")
+            f"max |X_ij - X_ji| / sqrt(max|X_ii| max|X_jj|) = {rel[k, i, j]:.3g} at "
+            f"{dofs[i]}-{dofs[j]}, omega = {float(da['omega'].values[k]):.4g} rad/s; "
+            "replaced by (X + X^T)/2")
         ds[name] = (da.dims, sym)
     return notes
 

@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     ds = run_buoy_bem(omegas, resolution=resolution, rho=args.rho, g=args.g, n_jobs=args.n_jobs)
     files = write_buoy_results(ds, args.out)
     provenance = {
-        "command": "floatsys bem " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+        "command": " ".join(["floatsys bem", *(shlex.quote(a) for a in sys.argv[2:])])
         if len(sys.argv) > 1 and sys.argv[1] == "bem" else "floatsys bem (called from Python)",
         "capytaine_version": capytaine.__version__,
         "python": platform.python_version(),
