@@ -44,5 +44,5 @@ def test_fit_help_lists_options(capsys):
         main(["fit", "--help"])
     assert exc.value.code == 0
     out = capsys.readouterr().out
-    for opt in ("--rho", "--g", "--tolerance", "--max-order", "--plot", "--ss"):
+    for opt in ("--rho", "--g", "--tolerance", "--max-order", "--plot", "--ss", "--skip-threshold"):
         assert opt in out

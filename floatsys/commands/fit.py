@@ -23,6 +23,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=float, default=1e-3,
                    help="required 1 - R^2 of K(t) and B(w) per pair (default 1e-3)")
     p.add_argument("--max-order", type=int, default=10, help="largest order per pair (default 10)")
+    p.add_argument("--skip-threshold", type=float, default=1e-3,
+                   help="do not fit couplings with peak |K_ij| below this fraction of "
+                   "sqrt(peak K_ii peak K_jj) (default 1e-3)")
     p.add_argument("--no-passivity", action="store_true",
                    help="do not correct a non-passive fit (warn instead)")
     p.add_argument("--ss", metavar="OUT.ss", default=None,
@@ -39,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     hydro = read_hydro(args.file, rho=args.rho, g=args.g)
     fit = fit_radiation(hydro, tolerance=args.tolerance, max_order=args.max_order,
+                        skip_threshold=args.skip_threshold,
                         enforce_passivity=not args.no_passivity)
     print(f"{args.file}: radiation state-space fit")
     print(fit.report.attrs.get("irf_report", ""))
