@@ -426,6 +426,8 @@ def enforce_passivity(
     if fit.n_states and not fit.blocks:
         raise FitError("enforce_passivity: the model has no block structure (read from a file?)")
     pairs = sorted({blk.pair for blk in fit.blocks})
+    if not pairs:
+        return fit, 0
     rep = {p: next(b for b in fit.blocks if b.pair == p) for p in pairs}
     grams, norms = {}, {}
     for p, blk in rep.items():
@@ -449,7 +451,6 @@ def enforce_passivity(
         lam_q, vec_q = np.linalg.eigh(q)
         lam_q = np.maximum(lam_q, 1e-12 * lam_q.max())
         q_inv_half[o:o + n, o:o + n] = (vec_q / np.sqrt(lam_q)) @ vec_q.T
-    current = fit
     w_grid = fit.passivity_grid()
     modal = {}
     for p, blk in rep.items():
@@ -510,11 +511,11 @@ def enforce_passivity(
         lo_min = float(lo_all.min()) / scale
         w_worst = float(w_grid[int(np.argmin(lo_all))])
         if lo_min >= -exit_tol:
-            c_new = current.C.copy()
-            for blk in current.blocks:
+            c_new = fit.C.copy()
+            for blk in fit.blocks:
                 o = offsets[blk.pair]
                 c_new[blk.influenced, blk.start:blk.stop] = cvec[o:o + blk.stop - blk.start]
-            return replace(current, C=c_new, _margin=None), it
+            return replace(fit, C=c_new, _margin=None), it
         if it == max_iter:
             break
         rows, rhs = [], []
