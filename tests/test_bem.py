@@ -17,6 +17,7 @@ from floatsys.bem import EXAMPLE_BUOY, mesh_counts, omega_grid, run_buoy_bem, wr
 from floatsys.cli import main
 from floatsys.errors import ModelError
 from floatsys.hydro.data import make_hydro
+from floatsys.io import read_hydro
 from floatsys.io.capytaine import read_capytaine_nc
 from floatsys.io.wamit_writer import write_wamit_numeric
 
@@ -213,7 +214,9 @@ def test_committed_buoy_results_read_back():
     nc = REPO / "wamit_results" / "buoy" / "buoy.nc"
     if not nc.is_file():
         pytest.skip("wamit_results/buoy/buoy.nc not generated yet (python -m floatsys bem)")
-    h = read_capytaine_nc(nc)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # high-frequency damping noise, reported by the reader
+        h = read_capytaine_nc(nc)
     assert h.sizes["omega"] >= 120 and float(h["omega"].max()) >= 12.0
     c33 = float(h["hydrostatic_stiffness"].sel(influenced_dof=H, radiating_dof=H))
     assert c33 == pytest.approx(RHO * G * math.pi * 1.25**2, rel=0.01)
@@ -222,3 +225,12 @@ def test_committed_buoy_results_read_back():
         assert stem.with_name(stem.name + suffix).is_file()
     total = sum(p.stat().st_size for p in nc.parent.iterdir())
     assert total < 2 * 1024 * 1024
+    # the WAMIT numeric form holds the same numbers (7 significant digits in the text files)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        num = read_hydro(stem.with_name("buoy.1"), rho=RHO, g=G)
+    for name in ("added_mass", "radiation_damping", "added_mass_inf", "added_mass_zero",
+                 "hydrostatic_stiffness", "excitation_force"):
+        ref = h[name].values
+        np.testing.assert_allclose(num[name].values, ref, rtol=2e-6,
+                                   atol=2e-6 * np.abs(ref).max())
