@@ -418,6 +418,7 @@ def fit_radiation(
     kind_max = {kd: max([diag[i] for i in range(nd) if kinds[i] == kd], default=0.0)
                 for kd in set(kinds)}
     fits: dict[tuple[int, int], PairFit] = {}
+    windows: dict[tuple[int, int], int] = {}
     skipped = np.ones((nd, nd), dtype=bool)
     # diagonal pairs first: an off-diagonal pair is negligible when one of its diagonals is
     order = [(i, i) for i in range(nd)] + [(i, j) for i in range(nd) for j in range(i + 1, nd)]
@@ -435,6 +436,7 @@ def fit_radiation(
             env = np.abs(kij)
             above = np.flatnonzero(env > DECAY_FRACTION * env.max())
             n_use = min(kij.size, max(int(1.2 * (above[-1] + 1)), 4 * max_order + 8))
+        windows[(i, j)] = n_use
         fits[(i, j)] = fit_pair(
             kij[:n_use], dt, w, b_all[:, i, j], a_all[:, i, j],
             tolerance=tolerance, max_order=max_order, refit=refit,
@@ -448,7 +450,23 @@ def fit_radiation(
         else:
             warn_not_passive(model)
     if iterations:
+        met_before = {p for p, f in fits.items() if f.converged}
         _rescore(fits, model, k_all, dt, w, b_all, a_all, tolerance)
+        # pairs that met the tolerance before the passivity correction but not after: one more
+        # round with a 10x tighter fit tolerance (higher order leaves room for the correction)
+        lost = [p for p in met_before if not fits[p].converged and fits[p].order < max_order]
+        if lost:
+            for i, j in lost:
+                fits[(i, j)] = fit_pair(
+                    k_all[:windows[(i, j)], i, j], dt, w, b_all[:, i, j], a_all[:, i, j],
+                    tolerance=tolerance / 10, max_order=max_order, refit=refit,
+                )
+            model = assemble(dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
+            more = 0
+            if not model.is_passive:
+                model, more = make_passive(model)
+            iterations += more
+            _rescore(fits, model, k_all, dt, w, b_all, a_all, tolerance)
     not_met = [f"{dofs[i]}/{dofs[j]} (1 - R2 of K {1 - f.r2_k:.2g})"
                for (i, j), f in fits.items() if not f.converged]
     if not_met:
