@@ -130,7 +130,7 @@ def test_excitation_irf_reproduces_regular_wave_force():
         excitation_force=xf, wave_direction=[0.0], hydrostatic_stiffness=np.eye(6),
         rho=1000.0, g=9.81, water_depth=np.inf, source="synthetic",
     )
-    tau = np.arange(-40.0, 40.0 + 1e-9, 0.01)
+    tau = np.arange(-30.0, 30.0 + 1e-9, 0.02)
     ke = excitation_irf(hydro, tau, taper_fraction=0.0)
     assert ke.dims == ("time", "wave_direction", "influenced_dof")
     kh = ke.values[:, 0, 2]
@@ -139,7 +139,7 @@ def test_excitation_irf_reproduces_regular_wave_force():
     conv = np.array([np.trapezoid(kh * a * np.cos(w0 * (tk - tau)), tau) for tk in t])
     x0 = 1e5 * np.exp(-((w0 - 1.2) ** 2) / 0.3) * np.exp(-1j * w0 * 4.0)
     expected = (a * x0 * np.exp(1j * w0 * t)).real
-    # trapezoid error (dtau w0)^2/12 ~ 1e-5 and the discretised X (dw^2 |X''|) ~ 1e-4
+    # trapezoid error (dtau w0)^2/12 ~ 4e-5 and the discretised X (dw^2 |X''|) ~ 1e-4
     np.testing.assert_allclose(conv, expected, atol=1e-3 * abs(a * x0))
 
 
