@@ -137,11 +137,13 @@ def assemble(records: Iterable[Mapping[str, Any]], grid: Mapping[str, np.ndarray
     status = np.full(shape, "missing", dtype=object)
     error = np.full(shape, "", dtype=object)
     wall = np.full(shape, np.nan)
+    cpu = np.full(shape, np.nan)
     for rec in records:
         idx = tuple(rec["index"])
         status[idx] = rec["status"]
         error[idx] = rec.get("error", "")
         wall[idx] = rec.get("wall_time_s", math.nan)
+        cpu[idx] = rec.get("cpu_time_s", math.nan)
         for name, value in rec.get("metrics", {}).items():
             data[name][idx] = np.asarray(value, dtype=float)
     coords: dict[str, Any] = {k: (k, np.asarray(v, dtype=float), dict(grid_attrs.get(k, {})))
@@ -156,6 +158,8 @@ def assemble(records: Iterable[Mapping[str, Any]], grid: Mapping[str, np.ndarray
     variables["status"] = (dims, status.astype(str), {"long_name": "ok | failed | missing"})
     variables["error"] = (dims, error.astype(str), {"long_name": "error of a failed task"})
     variables["wall_time"] = (dims, wall, {"units": "s", "long_name": "task wall time"})
+    variables["cpu_time"] = (dims, cpu, {"units": "s",
+                                         "long_name": "task CPU time of its worker process"})
     return xr.Dataset(variables, coords=coords, attrs=dict(attrs))
 
 

@@ -241,11 +241,11 @@ def run_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
     dict
         ``key``, ``index``, ``seed``, ``parameters``, ``status`` (``"ok"`` | ``"failed"``),
         ``error`` (``""`` when ok), ``metrics`` (plain floats and lists), ``wall_time_s``,
-        ``pid``.
+        ``cpu_time_s``, ``pid``.
     """
     from floatsys.simulate import simulate
 
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     record: dict[str, Any] = {
         "key": task.key, "index": list(task.index), "seed": task.seed,
         "parameters": dict(task.parameters), "build": dict(task.build), "status": "ok",
@@ -281,4 +281,6 @@ def run_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
         record["error"] = f"{type(exc).__name__}: {exc}"
         record["traceback"] = traceback.format_exc(limit=6)
     record["wall_time_s"] = time.perf_counter() - wall0
+    # CPU time of this process: much less than the wall time means the task waited for a core
+    record["cpu_time_s"] = time.process_time() - cpu0
     return record
