@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
-import pytest
+# The machine has 2 cores: threaded BLAS in small dense fits fights over them (IEA-15 fit 0.2 s
+# single-threaded vs 3.3 s threaded). Must be set before numpy is first imported.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 #: ../shared/data beside the clone; FLOATSYS_SHARED_DATA overrides.
