@@ -297,3 +297,29 @@ def test_cli_sweep_writes_results_and_plots(tiny_model, tmp_path, capsys):
                "--scheduler", "serial"])
     assert rc == 1
     assert "grid Hs" in capsys.readouterr().err
+
+
+def test_tether_damper_power_against_the_heave_velocity(tmp_path):
+    """A pretensioned vertical tether to the seabed: its elongation rate is the heave velocity,
+    so the damper absorbs c v^2. The sweep takes the damper force as T - k e; the slack
+    smoothing changes T by ~(k eps)^2 / (4 T) = 0.01 N against c v ~ 300 N: 1e-3 tolerance."""
+    from floatsys import Body, RegularWave, System, Tether
+    from floatsys.simulate import simulate
+
+    body = Body(name="buoy", mass=2050.0, S=5.0, displacement=2.0, drag_area=(0, 0, 4.9),
+                drag_coefficient=(0, 0, 1.0), active_dofs=("heave",))
+    tether = Tether(name="line", body_a="buoy", point_a=(0, 0, -1.0), body_b=None,
+                    point_b=(0, 0, -30.0), stiffness=2e4, damping=3e3, natural_length=28.5)
+    system = System([body], wave=RegularWave(amplitude=1.0, period=6.0), tethers=[tether],
+                    rho=1025.0, g=9.81, name="tethered")
+    ds = floatsys.sweep(system, {"line.damping": [3e3, 1e4]}, tf=60.0, dt=0.1, solver="rk4",
+                        transient=24.0, scheduler="serial", progress=False)
+    res = simulate(system, tf=60.0, dt=0.1, solver="rk4", parameters={"line.damping": 1e4})
+    win = res["time"].values >= 24.0
+    v = res["velocity"].sel(body="buoy", dof="heave").values[win]
+    assert (res["tether_tension"].values[win] > 0).all()  # taut throughout
+    got = ds["tether_damper_power"].sel({"line.damping": 1e4, "tether": "line"}).item()
+    assert got == pytest.approx(1e4 * np.mean(v**2), rel=1e-3)
+    assert ds["absorbed_power"].sel({"line.damping": 1e4}).item() == pytest.approx(got)
+    assert ds["max_tension"].sel({"line.damping": 1e4, "tether": "line"}).item() == \
+        pytest.approx(res["tether_tension"].values[win].max(), rel=1e-12)

@@ -209,11 +209,15 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
             if c is None or k is None:
                 damper.append(math.nan)  # tabulated laws: no linear damper to evaluate
                 continue
-            # the damper only works while the line is taut; the slack smoothing sets the
-            # tension scale below which the line counts as slack
-            rate = np.gradient(elong[:, j], t)
+            # While taut, tension = k e + c rate (exactly, up to the slack smoothing), so the
+            # damper force is T - k e and its power (T - k e)^2 / c; slack (T below the
+            # smoothing scale k eps) the damper does no work.
             taut = tension[:, j] > k * eps
-            damper.append(float(np.mean((c * rate**2 * taut)[win])))
+            if c <= 0.0:
+                damper.append(0.0)
+                continue
+            force = (tension[:, j] - k * elong[:, j]) * taut
+            damper.append(float(np.mean((force**2 / c)[win])))
         out["tether_damper_power"] = damper
         out["max_tension"] = tension[win].max(axis=0).tolist()
         total += float(np.nansum(damper))
