@@ -27,7 +27,7 @@ N s/m, N s, N m s/rad; forces per metre of wave amplitude N/m, N m/m.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -304,6 +304,13 @@ class FrequencyDomainModel:
         Complex (nw, n_dir, n) per metre of amplitude.
     wave_direction
         Headings (rad) of ``excitation``.
+    added_mass_inf
+        (n, n) infinite-frequency added mass; with ``memory_response`` it defines the
+        radiation coefficients exactly at any frequency.
+    memory_response
+        ``None`` (coefficients interpolated on ``omega``), or ``w -> K(w)`` complex
+        (nw, n, n), the memory's frequency response ``B(w) + i w (A(w) - A_inf)`` (e.g. a
+        state-space fit's ``C (i w - A)^-1 B``), evaluated exactly at each requested frequency.
     """
 
     dofs: tuple[str, ...]
@@ -316,6 +323,8 @@ class FrequencyDomainModel:
     radiation_damping: np.ndarray
     excitation: np.ndarray
     wave_direction: np.ndarray
+    added_mass_inf: np.ndarray | None = None
+    memory_response: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         n = len(self.dofs)
@@ -330,6 +339,9 @@ class FrequencyDomainModel:
         if np.shape(self.excitation) != (nw, np.size(self.wave_direction), n):
             raise ModelError("excitation must have shape (n_omega, n_direction, n_dof)",
                              owner=_OWNER, field="excitation")
+        if self.memory_response is not None and np.shape(self.added_mass_inf) != (n, n):
+            raise ModelError("memory_response needs added_mass_inf of shape (n, n)",
+                             owner=_OWNER, field="added_mass_inf")
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -353,9 +365,10 @@ class FrequencyDomainModel:
         parameters
             PTO parameter overrides by signal name.
         radiation
-            ``"data"``: A(w), B(w) of the hydro data; ``"fit"``: those of the system's
-            radiation state-space fit (``B = Re K(w)``, ``A = A_inf + Im K(w) / w``), i.e. the
-            exact steady state of the state-space ODE.
+            ``"data"``: A(w), B(w) of the hydro data (linear interpolation between data
+            frequencies); ``"fit"``: those of the system's radiation state-space fit
+            (``B = Re K(w)``, ``A = A_inf + Im K(w) / w``, evaluated exactly at each requested
+            frequency), i.e. the exact steady state of the state-space ODE.
         nonlinear
             Drag, wind and tethers have no linear frequency-domain form: ``"error"`` (default)
             raises if the system has any, ``"ignore"`` leaves them out.
@@ -389,7 +402,9 @@ class FrequencyDomainModel:
         in_data = [lbl for lbl in dofs if lbl in hydro_labels]
         pos = [dofs.index(lbl) for lbl in in_data]
         n = len(dofs)
-        a = np.broadcast_to(a_inf6[np.ix_(idx, idx)], (w.size, n, n)).copy()
+        a_inf = a_inf6[np.ix_(idx, idx)]
+        a = np.broadcast_to(a_inf, (w.size, n, n)).copy()
+        response = None
         bmat = np.zeros((w.size, n, n))
         betas = np.asarray(hydro["wave_direction"].values, dtype=float)
         exc = np.zeros((w.size, betas.size, n), dtype=complex)
@@ -402,15 +417,17 @@ class FrequencyDomainModel:
                 a[ix] += a_w - a_inf_data[None]
                 bmat[ix] = hydro["radiation_damping"].sel(**sel).transpose("omega", ...).values
             else:
-                k = _fit_response(system, in_data, w)
-                a[ix] += k.imag / w[:, None, None]
-                bmat[ix] = k.real
+                response = _fit_response(system, in_data, pos, n)
+                k = response(w)
+                a += k.imag / w[:, None, None]
+                bmat = k.real
             x = hydro["excitation_force"].sel(influenced_dof=in_data)
             exc[:, :, pos] = x.transpose("omega", "wave_direction", "influenced_dof").values
         b_pto, k_pto = _pto_matrices(system, dofs, parameters or {})
         return cls(dofs=dofs, mass=mass6[np.ix_(idx, idx)], stiffness=c6[np.ix_(idx, idx)],
                    pto_damping=b_pto, pto_stiffness=k_pto, omega=w, added_mass=a,
-                   radiation_damping=bmat, excitation=exc, wave_direction=betas)
+                   radiation_damping=bmat, excitation=exc, wave_direction=betas,
+                   added_mass_inf=a_inf, memory_response=response)
 
     # ------------------------------------------------------------------ coefficients
     def index(self, dof: str) -> int:
@@ -421,12 +438,20 @@ class FrequencyDomainModel:
         return self.dofs.index(dof)
 
     def added_mass_at(self, omega: Any) -> np.ndarray:
-        """Added mass (nw, n, n) at ``omega`` (rad/s), linear interpolation."""
-        return _interp(_as_omega(omega, self.omega), self.omega, self.added_mass)
+        """Added mass (nw, n, n) at ``omega`` (rad/s): linear interpolation, or exact from
+        ``memory_response``."""
+        w = _as_omega(omega, self.omega)
+        if self.memory_response is not None:
+            return self.added_mass_inf[None] + self.memory_response(w).imag / w[:, None, None]
+        return _interp(w, self.omega, self.added_mass)
 
     def damping_at(self, omega: Any) -> np.ndarray:
-        """Radiation damping (nw, n, n) at ``omega`` (rad/s), linear interpolation."""
-        return _interp(_as_omega(omega, self.omega), self.omega, self.radiation_damping)
+        """Radiation damping (nw, n, n) at ``omega`` (rad/s): linear interpolation, or exact
+        from ``memory_response``."""
+        w = _as_omega(omega, self.omega)
+        if self.memory_response is not None:
+            return np.asarray(self.memory_response(w).real, dtype=float)
+        return _interp(w, self.omega, self.radiation_damping)
 
     def excitation_at(self, omega: Any, direction: float = 0.0) -> np.ndarray:
         """Excitation per metre of amplitude (nw, n) at ``omega`` and one data heading (rad)."""
@@ -513,8 +538,9 @@ def _reject_nonlinear(system: Any) -> None:
                              field="bodies")
 
 
-def _fit_response(system: Any, labels: list[str], w: np.ndarray) -> np.ndarray:
-    """``K(w) = C (i w - A)^-1 B`` of the system's fit for ``labels``: (nw, n, n)."""
+def _fit_response(system: Any, labels: list[str], pos: list[int], n: int
+                  ) -> Callable[[np.ndarray], np.ndarray]:
+    """``w -> K(w) = C (i w - A)^-1 B`` of the system's fit, placed at ``pos`` of n DOFs."""
     model = system.model("state_space")
     fit = model.radiation_fit
     if fit is None:
@@ -524,9 +550,15 @@ def _fit_response(system: Any, labels: list[str], w: np.ndarray) -> np.ndarray:
     missing = [d for d in labels if d not in fit_dofs]
     if missing:
         raise ModelError(f"the fit does not cover {missing}", owner=_OWNER, field="radiation")
-    k = np.asarray(fit.frequency_response(w))  # (nw, n_fit, n_fit)
     j = [fit_dofs.index(d) for d in labels]
-    return k[np.ix_(range(w.size), j, j)]
+
+    def response(w: np.ndarray) -> np.ndarray:
+        k = np.asarray(fit.frequency_response(w))  # (nw, n_fit, n_fit)
+        out = np.zeros((w.size, n, n), dtype=complex)
+        out[np.ix_(range(w.size), pos, pos)] = k[np.ix_(range(w.size), j, j)]
+        return out
+
+    return response
 
 
 def _pto_matrices(system: Any, dofs: tuple[str, ...], overrides: Mapping[str, float]

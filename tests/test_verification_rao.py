@@ -24,6 +24,7 @@ Amplitudes by least squares over the last 3 whole periods (mean fitted; surge wi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -94,14 +95,14 @@ def _system(hydro, fit, omega: float, dofs: tuple[str, ...]):
     return System([body], hydro=hydro, radiation_fit=fit, wave=wave, ptos=ptos, name="sphere")
 
 
-def steady_state(system, omega: float, radiation: str) -> np.ndarray:
+def steady_state(system, omega: float, radiation: str, **kw) -> np.ndarray:
     """Complex steady-state amplitudes of the system's DOFs (order of ``system.dofs``)."""
     from floatsys.simulate import simulate
 
     period = 2 * math.pi / omega
     dt = period / STEPS_PER_PERIOD
     ds = simulate(system, tf=N_PERIODS * STEPS_PER_PERIOD * dt, dt=dt, radiation=radiation,
-                  outputs=list(system.dofs))
+                  outputs=list(system.dofs), **kw)
     t = ds["time"].values
     out = []
     for label in system.dofs:
@@ -113,17 +114,83 @@ def steady_state(system, omega: float, radiation: str) -> np.ndarray:
 
 def compare(hydro, fit, omega: float, dofs: tuple[str, ...]) -> dict[str, np.ndarray]:
     """Truths and both paths' steady states at one frequency (used by the tests and report)."""
-    system = _system(hydro, fit, omega, dofs)
-    truth = FrequencyDomainModel.from_system(system).response(omega, AMPLITUDE)[0]
-    own_fit = FrequencyDomainModel.from_system(system, radiation="fit").response(omega,
-                                                                                 AMPLITUDE)[0]
+    return compare_system(_system(hydro, fit, omega, dofs), omega, AMPLITUDE)
+
+
+def compare_system(system, omega: float, amplitude: float, direction: float = 0.0,
+                   kernel_length: float | None = None) -> dict[str, np.ndarray]:
+    """FD truths (data and the system's own fit) and both paths' steady states."""
+    truth = FrequencyDomainModel.from_system(system).response(omega, amplitude, direction)[0]
+    own_fit = FrequencyDomainModel.from_system(system, radiation="fit").response(
+        omega, amplitude, direction)[0]
+    conv_kw = {} if kernel_length is None else {"kernel_length": kernel_length}
     return {"truth": truth, "fit": own_fit,
             "state_space": steady_state(system, omega, "state_space"),
-            "convolution": steady_state(system, omega, "convolution")}
+            "convolution": steady_state(system, omega, "convolution", **conv_kw)}
 
 
 def _rel(x: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return np.abs(x - ref) / np.abs(ref)
+
+
+# ------------------------------------------------------------------ the example buoy (Capytaine)
+#: The reference buoy (models/single_body.py) without its drag and wind (linear case), on the
+#: project's own Capytaine data; wave towards -x as the reference. Amplitude 5 cm: the weight
+#: acts at the CG 0.38 m below the reference point and turns with the body (sin, not theta),
+#: so the pitch response (up to 0.9 rad/m here) must stay small for the linear truth to hold:
+#: theta <= 0.05 rad gives theta^2 / 6 < 5e-4.
+BUOY_AMPLITUDE = 0.05
+#: nominal frequencies (heave w_n 3.17, pitch 3.70 rad/s), each moved to the nearest data
+#: frequency so that the data truth needs no interpolation (the grid is 0.056 rad/s here and
+#: linear interpolation of A, B near resonance would itself be a ~3e-4 effect)
+BUOY_OMEGAS = (0.8, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0)
+#: surge line (N/m, N s/m): ~12 s surge period at half critical damping; pitch damper
+#: (N m s/rad) ~15 % of critical (C55 = 2.25e4 N m/rad, I + A55 ~ 1.1e3 kg m^2)
+BUOY_SURGE_SPRING, BUOY_SURGE_DAMPER, BUOY_PITCH_DAMPER = 800.0, 1550.0, 1500.0
+#: K(t) of the 2.5 m buoy is below 0.2 % of its peak after 20 s (checked below), so the
+#: convolution kernel is truncated there (3x cheaper than the default 60 s at dt = T / 100)
+BUOY_KERNEL = 20.0
+
+
+@pytest.fixture(scope="module")
+def buoy():
+    import floatsys
+    from floatsys.models_loader import load_model
+
+    single = load_model("single_body")
+    if not single.HYDRO_PATH.exists():
+        pytest.skip(f"the example buoy's hydro data are not committed: {single.HYDRO_PATH}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        data = single.read_buoy_hydro()
+        body = dataclasses.replace(single.buoy_body(data), drag_coefficient=(0.0, 0.0, 0.0),
+                                   wind_drag_coefficient=(0.0, 0.0, 0.0))
+        labels = [f"{body.hydro_body}.{d}" for d in body.active_dofs]
+        fit = floatsys.fit_radiation(data, dofs=labels, tolerance=1e-5, max_order=12)
+    return single, data, body, fit
+
+
+def _buoy_system(buoy, omega: float):
+    from floatsys.connections import LinearPTO
+    from floatsys.system import System
+    from floatsys.waves import RegularWave
+
+    single, data, body, fit = buoy
+    period = 2 * math.pi / omega
+    ptos = [LinearPTO("surge_line", "buoy", dof_a="surge", stiffness=BUOY_SURGE_SPRING,
+                      damping=BUOY_SURGE_DAMPER),
+            LinearPTO("pitch_damper", "buoy", dof_a="pitch", damping=BUOY_PITCH_DAMPER)]
+    wave = RegularWave(BUOY_AMPLITUDE, period, direction=math.pi,
+                       ramp_time=RAMP_PERIODS * period, g=single.G)
+    return System([body], hydro=data, radiation_fit=fit, wave=wave, ptos=ptos, rho=single.RHO,
+                  g=single.G, name="buoy")
+
+
+def compare_buoy(buoy, omega: float) -> dict[str, np.ndarray]:
+    grid = buoy[1]["omega"].values
+    omega = float(grid[np.argmin(np.abs(grid - omega))])
+    return compare_system(_buoy_system(buoy, omega), omega, BUOY_AMPLITUDE, math.pi,
+                          kernel_length=BUOY_KERNEL)
 
 
 @pytest.mark.parametrize("omega", HEAVE_OMEGAS)
@@ -166,6 +233,27 @@ def test_surge_and_pitch_are_really_coupled(hydro, coupled_fit):
     assert abs(full[2] - decoupled[2]) > 0.2 * abs(full[2])
 
 
+def test_buoy_kernel_has_decayed_by_the_truncation(buoy):
+    import floatsys
+
+    _, data, _, _ = buoy
+    k = floatsys.radiation_irf(data, np.arange(0.0, 60.0, 0.02)).values
+    peak = np.abs(k).max(axis=0)
+    tail = np.abs(k[round(BUOY_KERNEL / 0.02):]).max(axis=0)
+    for i in (0, 2, 4):  # surge, heave, pitch
+        assert tail[i, i] < 2e-3 * peak[i, i]
+
+
+@pytest.mark.parametrize("omega", BUOY_OMEGAS)
+def test_buoy_surge_heave_pitch_steady_state_equals_the_rao(buoy, omega):
+    r = compare_buoy(buoy, omega)
+    assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
+    assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
+    assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
+    # the linear regime: pitch stays below 0.05 rad
+    assert abs(r["truth"][2]) < 0.05
+
+
 def _print_table() -> None:  # pragma: no cover
     """The report table: ``python -m tests.test_verification_rao``."""
     import floatsys
@@ -187,6 +275,30 @@ def _print_table() -> None:  # pragma: no cover
                 print(f"{name:18s} {2 * math.pi / omega:6.3f} {dof:6s} {abs(tr):9.5f} "
                       f"{abs(r['state_space'][i]):9.5f} {abs(r['convolution'][i]):9.5f} "
                       f"{_rel(r['state_space'][i], tr):8.1e} {_rel(r['convolution'][i], tr):8.1e}")
+    from floatsys.models_loader import load_model
+
+    single = load_model("single_body")
+    if not single.HYDRO_PATH.exists():
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        data = single.read_buoy_hydro()
+        body = dataclasses.replace(single.buoy_body(data), drag_coefficient=(0.0, 0.0, 0.0),
+                                   wind_drag_coefficient=(0.0, 0.0, 0.0))
+        fit = floatsys.fit_radiation(data, dofs=[f"{body.hydro_body}.{d}"
+                                                 for d in body.active_dofs],
+                                     tolerance=1e-5, max_order=12)
+    grid = data["omega"].values
+    for nominal in BUOY_OMEGAS:
+        omega = float(grid[np.argmin(np.abs(grid - nominal))])
+        r = compare_buoy((single, data, body, fit), omega)
+        for i, dof in enumerate(body.active_dofs):
+            tr = r["truth"][i] / BUOY_AMPLITUDE
+            print(f"{'buoy (per m)':18s} {2 * math.pi / omega:6.3f} {dof:6s} {abs(tr):9.5f} "
+                  f"{abs(r['state_space'][i]) / BUOY_AMPLITUDE:9.5f} "
+                  f"{abs(r['convolution'][i]) / BUOY_AMPLITUDE:9.5f} "
+                  f"{_rel(r['state_space'][i], r['truth'][i]):8.1e} "
+                  f"{_rel(r['convolution'][i], r['truth'][i]):8.1e}")
 
 
 if __name__ == "__main__":
