@@ -51,7 +51,9 @@ def summary(ds: Any) -> str:
     lines = [f"sweep of {n} tasks over {', '.join(ds.attrs['grid_keys'].split())} x "
              f"{ds.sizes['seed']} seed(s): {n - failed} ok, {failed} failed"]
     power = ds["absorbed_power"].mean("seed")
-    if power.notnull().any():
+    if "pto_power" not in ds and "tether_damper_power" not in ds:
+        lines.append("  the model has no PTO or tether damper: no absorbed power")
+    elif power.notnull().any():
         best = power.where(power == power.max(), drop=True)
         where = ", ".join(f"{k} = {float(best[k].values[0]):g}" for k in best.dims)
         lines.append(f"  best mean absorbed power {float(power.max()):.4g} W at {where}")
