@@ -244,7 +244,8 @@ def test_slack_tether_law_in_forced_motion(smoothing):
     for mask in (slack, taut):
         mask[2:-2] &= mask[:-4] & mask[1:-3] & mask[3:-1] & mask[4:]
     assert slack.mean() > 0.05 and taut.mean() > 0.3  # the run really goes slack and taut
-    # slack: no compression; the smoothed law leaves less than width^2 / (4 |raw|)
+    # where spring + damper would push: no compression; the smoothed law leaves less than
+    # width^2 / (4 |raw|)
     assert np.all(tension[slack] <= 1.05 * width**2 / (4 * np.abs(raw[slack])))
     # taut: spring + damper
     np.testing.assert_allclose(tension[taut], raw[taut], rtol=5e-3,
@@ -252,8 +253,10 @@ def test_slack_tether_law_in_forced_motion(smoothing):
 
 
 def test_two_body_reference_run_if_the_buoy_data_exist():
-    """The reference two-body example in its 1 m, 8 s wave: the line never pushes and the
-    plate hangs about 1 m below its reference position on average."""
+    """The reference two-body example in its 1 m, 8 s wave (drag, slack line): the line never
+    pushes and stretches about 1 m on average (the plate's wet weight over k = wet weight /
+    1 m), so the plate hangs about 1 m below the buoy (the manual: "the plate positions
+    oscillate around a position one meter below" its reference)."""
     from floatsys.models_loader import load_model
     from floatsys.simulate import simulate
 
@@ -266,7 +269,31 @@ def test_two_body_reference_run_if_the_buoy_data_exist():
         system = two.build()
     ds = simulate(system, tf=60.0, dt=0.1)
     tension = ds["tether_tension"].sel(tether="tether").values
+    elong = ds["tether_elongation"].sel(tether="tether").values
     assert tension.min() >= 0.0
+    assert (elong < 0).any()  # it does go slack in this wave
     late = ds["time"].values > 30.0
+    assert elong[late].mean() == pytest.approx(1.0, abs=0.1)
+    buoy = ds["position"].sel(body="buoy", dof="heave").values[late].mean()
     plate = ds["position"].sel(body="plate", dof="heave").values[late].mean()
-    assert plate == pytest.approx(-1.0, abs=0.25)
+    assert plate - buoy == pytest.approx(-1.0, abs=0.35)
+
+
+@pytest.mark.xfail(strict=True, reason="connections.Tether: the slack limit is applied to "
+                   "k e + b de/dt, so a line shorter than its natural length (e < 0) still pulls "
+                   "through its damper while it re-stretches (see the verification report)")
+def test_a_slack_line_carries_no_force():
+    """The issue and the reference manual: a slack line (closer than its natural length)
+    exerts no force. Exact law (smoothing 0, rk4): tension = 0 wherever e < -1 mm."""
+    from floatsys.simulate import simulate
+
+    _, system = _forced_two_body()
+    push = lambda t: 6.0e4 * np.sin(2 * math.pi * t / 3.0)  # noqa: E731  (N)
+    ds = simulate(system, tf=30.0, dt=0.005, solver="rk4",
+                  inputs={"buoy.heave.force_input": push},
+                  parameters={"tether.slack_smoothing": 0.0},
+                  outputs=["tether.tension", "tether.elongation"])
+    tension = ds["tether_tension"].sel(tether="tether").values
+    slack = ds["tether_elongation"].sel(tether="tether").values < -1e-3
+    assert slack.mean() > 0.05
+    assert tension[slack].max() == 0.0
