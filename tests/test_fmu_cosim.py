@@ -18,7 +18,7 @@ sys.path.insert(0, str(REPO / "examples" / "cosim"))
 import cosim
 
 TF = 40.0
-GAIN = 2.0e4  # N s/m
+GAIN = 1.0e4  # N s/m
 STEPS = (0.2, 0.1, 0.05)
 
 

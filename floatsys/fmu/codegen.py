@@ -53,11 +53,13 @@ def generate_casadi(model: Any, directory: Path) -> list[Path]:
     functions = [
         ca.Function("fsys_ode", [t, x, u, p], [xdot]),
         ca.Function("fsys_output", [t, x, u, p], [y]),
-        ca.Function(
-            "fsys_jac", [t, x, u, p],
-            [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, t))],
-        ),
+        # df/dx with its structural nonzeros only (CCS order, the order of jacobian_sparsity);
+        # the C core scatters them into its dense matrix
+        ca.Function("fsys_jac", [t, x, u, p],
+                    [ca.jacobian(xdot, x), ca.densify(ca.jacobian(xdot, t))]),
     ]
+    if functions[2].sparsity_out(0) != jacobian_sparsity(model):
+        raise FMUError("the Jacobian sparsity changed between two evaluations of the model")
     cg = ca.CodeGenerator(f"{CASADI_STEM}.c", {"with_header": True, "with_export": False})
     for f in functions:
         cg.add(f)
@@ -107,6 +109,8 @@ def model_header(layout: Layout, *, guid: str, model_identifier: str, order: lis
         f"#define FSYS_ATOL_DEFAULT {_c_double(d['atol'])}",
         f"#define FSYS_RK4_STEP_DEFAULT {_c_double(d['rk4_step'])}",
         f"#define FSYS_METHOD_DEFAULT {int(d['method'])}",
+        f"#define FSYS_NPATTERN {len(lu['pattern'])}",
+        f"#define FSYS_NJNZ {len(lu['jnz_src'])}",
         "#ifdef FSYS_MODEL_DATA",
     ]
     text = "\n".join(lines) + "\n"
@@ -120,7 +124,6 @@ def model_header(layout: Layout, *, guid: str, model_identifier: str, order: lis
     if sorted(order) != list(range(layout.nx)):
         raise FMUError("elimination order is not a permutation of the states")
     text += _c_array("int", "fsys_perm", list(order), str)
-    text += f"#define FSYS_NPATTERN {len(lu['pattern'])}\n#define FSYS_NJNZ {len(lu['jnz_src'])}\n"
     for key in ("pattern", "jnz_src", "jnz_dst", "l_start", "l_rows", "u_start", "u_cols"):
         text += _c_array("int", f"fsys_lu_{key}", lu[key], str)
     text += _c_array("char *const", "fsys_p_name", layout.parameter_names, _c_string)
@@ -129,10 +132,16 @@ def model_header(layout: Layout, *, guid: str, model_identifier: str, order: lis
     return text
 
 
-def elimination_order(model: Any) -> list[int]:
+def jacobian_sparsity(model: Any) -> Any:
+    """Structural sparsity of df/dx of the model's right-hand side (a ``casadi.Sparsity``)."""
+    args, xdot = _sx_function(model.ode)
+    return ca.jacobian(xdot, args[1]).sparsity()
+
+
+def elimination_order(sp: Any) -> list[int]:
     """A fill-reducing elimination order of the Rosenbrock matrix ``I/(h g) - df/dx``.
 
-    Greedy Markowitz ordering on the symbolic pattern of the state Jacobian plus the diagonal
+    Greedy Markowitz ordering on the pattern ``sp`` of the state Jacobian plus the diagonal
     (the pattern is that of the matrix the embedded solver factorises at every step): each step
     eliminates the remaining state whose (row count - 1) x (column count - 1) is smallest, and
     the fill it causes is added to the pattern. The C LU still pivots numerically (partial
@@ -143,8 +152,6 @@ def elimination_order(model: Any) -> list[int]:
     list of int
         ``order[k]`` is the state eliminated k-th.
     """
-    args, xdot = _sx_function(model.ode)
-    sp = ca.jacobian(xdot, args[1]).sparsity()
     n = sp.size1()
     rows = [set() for _ in range(n)]
     cols = [set() for _ in range(n)]
@@ -170,9 +177,9 @@ def elimination_order(model: Any) -> list[int]:
     return order
 
 
-def lu_pattern(model: Any, order: list[int]) -> dict[str, list[int]]:
-    """The symbolic LU factorisation of the Rosenbrock matrix in the elimination ``order``
-    with diagonal pivots, for the C core's static sparse path.
+def lu_pattern(sp: Any, order: list[int]) -> dict[str, list[int]]:
+    """The symbolic LU factorisation of the Rosenbrock matrix (Jacobian pattern ``sp``) in the
+    elimination ``order`` with diagonal pivots, for the C core's static sparse path.
 
     Returns
     -------
@@ -183,8 +190,6 @@ def lu_pattern(model: Any, order: list[int]) -> dict[str, list[int]]:
         ``l_start`` / ``l_rows``: per column k, the rows i > k of L; ``u_start`` / ``u_cols``:
         per row k, the columns j > k of U.
     """
-    args, xdot = _sx_function(model.ode)
-    sp = ca.jacobian(xdot, args[1]).sparsity()
     n = sp.size1()
     inv = [0] * n
     for k, q in enumerate(order):

@@ -179,10 +179,11 @@ def export_fmu(
     digest.update(repr([(v.name, v.vr, v.start) for v in layout.variables]).encode())
     digest.update(f"{__version__} {fmi_version}".encode())
     guid = "{" + str(uuid.uuid5(_NAMESPACE, digest.hexdigest())) + "}"
-    order = codegen.elimination_order(model)
+    sparsity = codegen.jacobian_sparsity(model)
+    order = codegen.elimination_order(sparsity)
     (src / "fsys_model.h").write_text(
         codegen.model_header(layout, guid=guid, model_identifier=ident, order=order,
-                             lu=codegen.lu_pattern(model, order))
+                             lu=codegen.lu_pattern(sparsity, order))
     )
     templates = resources.files("floatsys.fmu") / "templates"
     for fname in (*TEMPLATES, WRAPPER[fmi_version]):

@@ -81,10 +81,13 @@ static int call_jac(fsys_core *c, double t, const double *x) {
     c->arg[1] = x;
     c->arg[2] = c->d.u;
     c->arg[3] = c->d.p;
-    c->res[0] = c->J;
+    c->res[0] = c->Jnz;
     c->res[1] = c->ft;
     c->d.stats[3] += 1;
-    return fsys_jac(c->arg, c->res, c->iw, c->w, 0);
+    if (fsys_jac(c->arg, c->res, c->iw, c->w, 0) != 0) return 1;
+    /* scatter the structural nonzeros; the other entries of J stay the zeros of fsys_init */
+    for (int q = 0; q < FSYS_NJNZ; ++q) c->J[fsys_lu_jnz_src[q]] = c->Jnz[q];
+    return 0;
 }
 
 static int update_outputs(fsys_core *c) {
@@ -106,11 +109,7 @@ static int all_finite(const double *v, int n) {
     return 1;
 }
 
-static int jac_finite(const fsys_core *c) {
-    for (int q = 0; q < FSYS_NJNZ; ++q)
-        if (!isfinite(c->J[fsys_lu_jnz_src[q]])) return 0;
-    return 1;
-}
+static int jac_finite(const fsys_core *c) { return all_finite(c->Jnz, FSYS_NJNZ); }
 
 /* ---------------------------------------------------------------- variables */
 

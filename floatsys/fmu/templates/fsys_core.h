@@ -59,7 +59,7 @@ typedef struct {
     double fx[FSYS_A(FSYS_NX)], ft[FSYS_A(FSYS_NX)], xs[FSYS_A(FSYS_NX)], xn[FSYS_A(FSYS_NX)];
     double lw[FSYS_A(FSYS_NX)];
     double K[FSYS_MAX_STAGES][FSYS_A(FSYS_NX)];
-    double J[FSYS_A(FSYS_NX * FSYS_NX)], G[FSYS_A(FSYS_NX * FSYS_NX)];
+    double J[FSYS_A(FSYS_NX * FSYS_NX)], G[FSYS_A(FSYS_NX * FSYS_NX)], Jnz[FSYS_A(FSYS_NJNZ)];
     int piv[FSYS_A(FSYS_NX)], cols[FSYS_A(FSYS_NX)];
     int lstart[FSYS_NX + 1], ustart[FSYS_NX + 1], lu_static;
     int lidx[FSYS_A(FSYS_NX * FSYS_NX)], uidx[FSYS_A(FSYS_NX * FSYS_NX)];
