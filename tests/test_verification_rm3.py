@@ -77,10 +77,22 @@ def floatsys_amplitudes(system, radiation: str) -> np.ndarray:
                                   periods=3) for b in BODIES])
 
 
+class _Runs(dict):
+    """Amplitudes per (coupling, radiation), simulated on first use."""
+
+    def __init__(self, systems):
+        super().__init__()
+        self.systems = systems
+
+    def __missing__(self, key):
+        coupling, radiation = key
+        self[key] = floatsys_amplitudes(self.systems[coupling], radiation)
+        return self[key]
+
+
 @pytest.fixture(scope="module")
 def runs(rm3):
-    return {(c, rad): floatsys_amplitudes(rm3[c], rad) for c in (True, False)
-            for rad in ("state_space", "convolution")}
+    return _Runs(rm3)
 
 
 def test_regression_files_hold_the_documented_amplitudes():
