@@ -6,6 +6,8 @@ Cases: a single floating body and the two-body example. Paths:
   one output (``<body>.heave``), and recording every output (fmpy's default);
 * ``C host``: ``benchmarks/fmu_host.c``, a minimal FMI 2.0 master (dlopen, doStep + getReal of
   one output per step), with the adaptive solver and with fixed-step RK4 (0.01 s);
+* ``native core``: :class:`floatsys.fmu.native.NativeModel`, the same compiled core called once
+  from Python through ctypes (no master);
 * ``simulate``: ``floatsys.simulate`` with CVODES (default) and RK4 on the same system.
 
 Accuracy: max |heave - heave of simulate at rtol = atol = 1e-10| / heave range. Export (CasADi
@@ -146,6 +148,12 @@ def main(argv: list[str] | None = None) -> int:
                 walls.append(float(out.stdout.split()[0]))
             final = float(out.stdout.split()[1])
             rows_case.append((name, min(walls), abs(final - ref[-1]) / span))
+        from floatsys.fmu.native import NativeModel
+
+        native = NativeModel(system, build_dir=work / f"n{len(rows)}")
+        wall, (_, y) = _best(lambda native=native, heave=heave: native.run(
+            tf=tf, dt=dt, outputs=[heave]))
+        rows_case.append(("native core (ctypes)", wall, err(y[heave])))
         for name, opts in (("simulate cvodes", {"solver": "cvodes"}),
                            ("simulate rk4", {"solver": "rk4"})):
             wall, ds = _best(lambda opts=opts, system=system: simulate(
