@@ -50,6 +50,9 @@ PITCH_INERTIA = 2.6e6  # kg m^2
 SURGE_SPRING, SURGE_DAMPER = 1.0e4, 3.0e4
 #: pitch damper (N m s/rad), ~10 % of critical for C55 = 5.1e6 N m/rad, I + A55 ~ 3.3e6 kg m^2
 PITCH_DAMPER = 8.0e5
+#: convolution kernel length (s): K of the sphere is below 0.2 % of its peak after 30 s
+#: (checked below); half the default 60 s, so the history sums cost half
+SPHERE_KERNEL = 30.0
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +117,8 @@ def steady_state(system, omega: float, radiation: str, **kw) -> np.ndarray:
 
 def compare(hydro, fit, omega: float, dofs: tuple[str, ...]) -> dict[str, np.ndarray]:
     """Truths and both paths' steady states at one frequency (used by the tests and report)."""
-    return compare_system(_system(hydro, fit, omega, dofs), omega, AMPLITUDE)
+    return compare_system(_system(hydro, fit, omega, dofs), omega, AMPLITUDE,
+                          kernel_length=SPHERE_KERNEL)
 
 
 def compare_system(system, omega: float, amplitude: float, direction: float = 0.0,
@@ -199,6 +203,17 @@ def test_sphere_heave_steady_state_equals_the_rao(hydro, heave_fit, omega):
     assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
+
+
+def test_sphere_kernel_has_decayed_by_the_truncation(hydro):
+    import floatsys
+
+    k = floatsys.radiation_irf(hydro, np.arange(0.0, 60.0, 0.02)).values
+    peak = np.abs(k).max(axis=0)
+    tail = np.abs(k[round(SPHERE_KERNEL / 0.02):]).max(axis=0)
+    for i in (0, 2, 4):  # surge, heave, pitch
+        assert tail[i, i] < 2e-3 * peak[i, i]
+    assert np.abs(tail[0, 4]) < 2e-3 * peak[0, 4]
 
 
 def test_the_heave_frequencies_span_the_resonance(hydro, heave_fit):
