@@ -117,8 +117,12 @@ SPEC: dict[str, tuple[Callable[..., Any], dict[str, list[Any]], dict[str, str]]]
 
 
 def _simulate(**kw: Any) -> Any:
+    # the function itself: ``floatsys.simulate`` can be the module (see
+    # test_public_names_are_the_functions)
+    from floatsys.simulate import simulate
+
     args = {"tf": 2.0, "dt": 0.1, "solver": "rk4", **kw}
-    return floatsys.simulate(args.pop("system", _SIM_SYSTEM()), **args)
+    return simulate(args.pop("system", _SIM_SYSTEM()), **args)
 
 
 def _SIM_SYSTEM() -> Any:
@@ -227,7 +231,7 @@ KNOWN: dict[tuple[str, str, str], str] = {
     ('Tether', 'slack_smoothing', "'abc'"):
         'connections.py Tether: slack_smoothing=\'abc\' bare ValueError: "could not convert strin…',
     ('LinearPTO', 'damping', "'abc'"):
-        'connections.py LinearPTO: damping=\'abc\' bare ValueError: "could not convert string to …',
+        'connections.py LinearPTO: damping=\'abc\' bare ValueError: "could not convert string to…',
     ('LinearPTO', 'stiffness', "'abc'"):
         'connections.py LinearPTO: stiffness=\'abc\' bare ValueError: "could not convert string t…',
     ('System', 'hydro', "'file.nc'"):
@@ -255,7 +259,7 @@ KNOWN: dict[tuple[str, str, str], str] = {
     ('System', 'rho_air', '-1.0'):
         'system.py System: rho_air=-1.0 accepted silently',
     ('System', 'rho_air', "'abc'"):
-        'system.py System: rho_air=\'abc\' bare ValueError: "could not convert string to float: …',
+        'system.py System: rho_air=\'abc\' bare ValueError: "could not convert string to float:…',
     ('System', 'wind_speed', 'nan'):
         'system.py System: wind_speed=nan accepted silently',
     ('System', 'wind_speed', 'inf'):
@@ -273,7 +277,7 @@ KNOWN: dict[tuple[str, str, str], str] = {
     ('System', 'coupling', '2'):
         'system.py System: coupling=2 accepted silently',
     ('System', 'excitation_horizon', "'abc'"):
-        'system.py System: excitation_horizon=\'abc\' bare ValueError: "could not convert string …',
+        'system.py System: excitation_horizon=\'abc\' bare ValueError: "could not convert string…',
     ('System', 'excitation_dt', "'abc'"):
         'system.py System: excitation_dt=\'abc\' bare ValueError: "could not convert string to fl…',
     ('System', 'excitation_irf_window', "'abc'"):
@@ -289,7 +293,7 @@ KNOWN: dict[tuple[str, str, str], str] = {
     ('fit_radiation', 'tolerance', "'abc'"):
         'hydro/prony.py fit_radiation: tolerance=\'abc\' bare TypeError: "\'<\' not supported bet…',
     ('fit_radiation', 'max_order', '2.5'):
-        'hydro/prony.py fit_radiation: max_order=2.5 bare TypeError: "\'float\' object cannot be …',
+        'hydro/prony.py fit_radiation: max_order=2.5 bare TypeError: "\'float\' object cannot be…',
     ('fit_radiation', 'max_order', "'abc'"):
         'hydro/prony.py fit_radiation: max_order=\'abc\' bare TypeError: "\'<\' not supported bet…',
     ('fit_radiation', 't_end', 'nan'):
@@ -301,7 +305,7 @@ KNOWN: dict[tuple[str, str, str], str] = {
     ('fit_radiation', 'dt', 'nan'):
         "hydro/prony.py fit_radiation: dt=nan bare ValueError: 'cannot convert float NaN to integ…",
     ('fit_radiation', 'dt', 'inf'):
-        "hydro/prony.py fit_radiation: dt=inf HydroDataError does not name dt: 'radiation_irf: t …",
+        "hydro/prony.py fit_radiation: dt=inf HydroDataError does not name dt: 'radiation_irf: t…",
     ('fit_radiation', 'dt', "'abc'"):
         'hydro/prony.py fit_radiation: dt=\'abc\' bare TypeError: "\'<=\' not supported between i…',
     ('fit_radiation', 'skip_threshold', 'nan'):
@@ -316,38 +320,6 @@ KNOWN: dict[tuple[str, str, str], str] = {
         "hydro/prony.py fit_radiation: enforce_passivity='no' accepted silently",
     ('fit_radiation', 'enforce_passivity', '2'):
         'hydro/prony.py fit_radiation: enforce_passivity=2 accepted silently',
-    ('export_fmu', 'path', "PosixPath('/etc/hostname/m.fmu')"):
-        'fmu/export.py export_fmu: path=PosixPath(\'/etc/hostname/m.fmu bare FileExistsError: "[E…',
-    ('export_fmu', 'rtol', "'abc'"):
-        'fmu/export.py export_fmu: rtol=\'abc\' bare TypeError: "\'<\' not supported between inst…',
-    ('export_fmu', 'atol', "'abc'"):
-        'fmu/export.py export_fmu: atol=\'abc\' bare TypeError: "\'<\' not supported between inst…',
-    ('export_fmu', 'rk4_step', 'inf'):
-        'fmu/export.py export_fmu: rk4_step=inf accepted silently',
-    ('export_fmu', 'rk4_step', "'abc'"):
-        'fmu/export.py export_fmu: rk4_step=\'abc\' bare TypeError: "\'>\' not supported between …',
-    ('export_fmu', 'build_dir', '3'):
-        "fmu/export.py export_fmu: build_dir=3 bare TypeError: 'expected str, bytes or os.PathLik…",
-    ('export_fmu', 'stop_time', 'nan'):
-        'fmu/export.py export_fmu: stop_time=nan accepted silently',
-    ('export_fmu', 'stop_time', 'inf'):
-        'fmu/export.py export_fmu: stop_time=inf accepted silently',
-    ('export_fmu', 'stop_time', '-1.0'):
-        'fmu/export.py export_fmu: stop_time=-1.0 accepted silently',
-    ('export_fmu', 'stop_time', '0.0'):
-        'fmu/export.py export_fmu: stop_time=0.0 accepted silently',
-    ('export_fmu', 'stop_time', "'abc'"):
-        'fmu/export.py export_fmu: stop_time=\'abc\' bare ValueError: "could not convert string t…',
-    ('export_fmu', 'step_size', 'nan'):
-        'fmu/export.py export_fmu: step_size=nan accepted silently',
-    ('export_fmu', 'step_size', 'inf'):
-        'fmu/export.py export_fmu: step_size=inf accepted silently',
-    ('export_fmu', 'step_size', '-1.0'):
-        'fmu/export.py export_fmu: step_size=-1.0 accepted silently',
-    ('export_fmu', 'step_size', '0.0'):
-        'fmu/export.py export_fmu: step_size=0.0 accepted silently',
-    ('export_fmu', 'step_size', "'abc'"):
-        'fmu/export.py export_fmu: step_size=\'abc\' bare ValueError: "could not convert string t…',
 }
 
 
@@ -377,6 +349,25 @@ def _public_parameters(name: str) -> list[str]:
     elif name == "simulate":
         from floatsys.simulate import simulate as fn
     return [p for p in inspect.signature(fn).parameters if p not in ("self",)]
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param("simulate", marks=pytest.mark.xfail(strict=True, reason=(
+        "floatsys/__init__.py: once floatsys.simulate (the module) is imported, e.g. by "
+        "'from floatsys.simulate import simulate', the attribute floatsys.simulate is the "
+        "module and floatsys.simulate(system, ...) raises TypeError: 'module' object is not "
+        "callable"))),
+    "sweep", "export_fmu", "fit_radiation", "System"])
+def test_public_names_are_the_functions(name: str):
+    """``floatsys.<name>`` is callable whatever was imported before (a lazy export whose
+    module has the same name is shadowed by the submodule once that is imported)."""
+    import importlib
+
+    module = {"simulate": "floatsys.simulate", "sweep": "floatsys.sweep.core",
+              "export_fmu": "floatsys.fmu.export", "fit_radiation": "floatsys.hydro.prony",
+              "System": "floatsys.system"}[name]
+    importlib.import_module(module)
+    assert callable(getattr(floatsys, name))
 
 
 @pytest.mark.parametrize("name", sorted(SPEC))
@@ -436,10 +427,7 @@ CLI_CASES = [
     ("bem", ["--resolution", "-1", "--out", "{tmp}/bem"], "resolution"),
     ("bem", ["--n-omega", "0", "--out", "{tmp}/bem"], "n_omega"),
 ]
-KNOWN_CLI: dict[tuple[str, str], str] = {
-    ("fmu", "--out /etc/hostname/m.fmu"):
-        "fmu/export.py: an --out under a regular file raises a bare FileExistsError (mkdir)",
-}
+KNOWN_CLI: dict[tuple[str, str], str] = {}
 
 
 def _cli_params() -> list[Any]:

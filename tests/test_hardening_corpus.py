@@ -262,6 +262,10 @@ def scale_1_by_rho(lines: list[str]) -> list[str]:
     return out
 
 
+def only_zero_frequency_row(lines: list[str]) -> list[str]:
+    return ["  -1.000000E+00     1     1   1.000000E+00"]
+
+
 def num_cr_only(p: Path) -> Path:
     for s in (".1", ".3", ".hst"):
         cr_only(_num(p, s))
@@ -411,6 +415,8 @@ CASES = [
     Case("num-heading-garbled", "num", _num_edit(".3", heading_garbled), "error", line=True),
     Case("num-binary-header", "num", _num_edit(".1", header_binary), "either"),
     Case("num-cr-only-line-endings", "num", num_cr_only, "either"),
+    Case("num-only-zero-frequency-row", "num", _num_edit(".1", only_zero_frequency_row),
+         "error"),
     Case("num-units-off-by-rho", "num", _num_edit(".1", scale_1_by_rho), "scaled",
          factor=RHO),
     Case("nc-nan", "nc", _nc_edit(nc_nan), "warns", warning="dropped", same_on_common=True),
@@ -438,6 +444,9 @@ KNOWN: dict[str, str] = {
     "drift forces of period 1 of 3) reads 1 period without error or warning",
     "num-hst-half": "io/wamit_numeric.py: a .hst cut at a row boundary reads the missing "
     "stiffness entries as 0 without error or warning",
+    "num-only-zero-frequency-row": "io/_wamit_common.py incomplete_groups (from "
+    "wamit_numeric.parse_radiation): a .1 with no finite period raises a bare ValueError "
+    "(reshape of an empty array)",
     "nc-rho-text": "io/capytaine.py: a non-numeric rho raises a bare ValueError (float())",
     "h5-rho-text": "io/bemio.py: a non-numeric rho raises a bare ValueError (float())",
 }
