@@ -9,8 +9,14 @@ and a pitch damper to ground (LinearPTO) so that the surge and pitch modes, whic
 little, settle within the run; eight frequencies 0.4 .. 2.5 rad/s spanning the coupled
 surge-pitch and the heave resonances.
 
+Case 3, surge/heave/pitch: the reference example buoy (models/single_body.py, the project's
+own Capytaine data in wamit_results/buoy) without drag and wind, 5 cm waves towards -x, eight
+data frequencies 0.8 .. 5 rad/s across its heave (3.17) and pitch (3.70 rad/s) resonances;
+skipped while those data are absent.
+
 Both radiation paths are run on the same system: the fitted state space (cvodes) and the
-direct convolution (RK4 + trapezoid, dt = T / 100). Linear case: no drag, no tether.
+direct convolution (RK4 + trapezoid, dt = T / 100, at most 0.04 s for the buoy). Linear case:
+no drag, no tether.
 
 Tolerances (complex amplitude, so phase is included: ``|X_sim - X_fd| / |X_fd|``):
 - against the hydro data's RAO: the issue's 0.5 %. Error budget: the state-space fit
@@ -98,13 +104,15 @@ def _system(hydro, fit, omega: float, dofs: tuple[str, ...]):
     return System([body], hydro=hydro, radiation_fit=fit, wave=wave, ptos=ptos, name="sphere")
 
 
-def steady_state(system, omega: float, radiation: str, **kw) -> np.ndarray:
+def steady_state(system, omega: float, radiation: str, dt_max: float = math.inf,
+                 **kw) -> np.ndarray:
     """Complex steady-state amplitudes of the system's DOFs (order of ``system.dofs``)."""
     from floatsys.simulate import simulate
 
     period = 2 * math.pi / omega
-    dt = period / STEPS_PER_PERIOD
-    ds = simulate(system, tf=N_PERIODS * STEPS_PER_PERIOD * dt, dt=dt, radiation=radiation,
+    steps = max(STEPS_PER_PERIOD, math.ceil(period / dt_max))
+    dt = period / steps
+    ds = simulate(system, tf=N_PERIODS * steps * dt, dt=dt, radiation=radiation,
                   outputs=list(system.dofs), **kw)
     t = ds["time"].values
     out = []
@@ -122,7 +130,8 @@ def compare(hydro, fit, omega: float, dofs: tuple[str, ...]) -> dict[str, np.nda
 
 
 def compare_system(system, omega: float, amplitude: float, direction: float = 0.0,
-                   kernel_length: float | None = None) -> dict[str, np.ndarray]:
+                   kernel_length: float | None = None, dt_max: float = math.inf
+                   ) -> dict[str, np.ndarray]:
     """FD truths (data and the system's own fit) and both paths' steady states."""
     truth = FrequencyDomainModel.from_system(system).response(omega, amplitude, direction)[0]
     own_fit = FrequencyDomainModel.from_system(system, radiation="fit").response(
@@ -130,7 +139,7 @@ def compare_system(system, omega: float, amplitude: float, direction: float = 0.
     conv_kw = {} if kernel_length is None else {"kernel_length": kernel_length}
     return {"truth": truth, "fit": own_fit,
             "state_space": steady_state(system, omega, "state_space"),
-            "convolution": steady_state(system, omega, "convolution", **conv_kw)}
+            "convolution": steady_state(system, omega, "convolution", dt_max, **conv_kw)}
 
 
 def _rel(x: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -154,6 +163,10 @@ BUOY_SURGE_SPRING, BUOY_SURGE_DAMPER, BUOY_PITCH_DAMPER = 800.0, 1550.0, 1500.0
 #: K(t) of the 2.5 m buoy is below 0.2 % of its peak after 20 s (checked below), so the
 #: convolution kernel is truncated there (3x cheaper than the default 60 s at dt = T / 100)
 BUOY_KERNEL = 20.0
+#: largest convolution step (s): the buoy's K(t) has content up to ~5 rad/s, and the
+#: trapezoid's error grows as (w_K dt)^2 whatever the wave period (measured at T = 7.8 s:
+#: 4.6e-3 in surge at dt = T / 100 = 0.078 s, 6.6e-4 at 0.04 s)
+BUOY_DT_MAX = 0.04
 
 
 @pytest.fixture(scope="module")
@@ -194,7 +207,7 @@ def compare_buoy(buoy, omega: float) -> dict[str, np.ndarray]:
     grid = buoy[1]["omega"].values
     omega = float(grid[np.argmin(np.abs(grid - omega))])
     return compare_system(_buoy_system(buoy, omega), omega, BUOY_AMPLITUDE, math.pi,
-                          kernel_length=BUOY_KERNEL)
+                          kernel_length=BUOY_KERNEL, dt_max=BUOY_DT_MAX)
 
 
 @pytest.mark.parametrize("omega", HEAVE_OMEGAS)
