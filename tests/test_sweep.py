@@ -323,3 +323,11 @@ def test_tether_damper_power_against_the_heave_velocity(tmp_path):
     assert ds["absorbed_power"].sel({"line.damping": 1e4}).item() == pytest.approx(got)
     assert ds["max_tension"].sel({"line.damping": 1e4, "tether": "line"}).item() == \
         pytest.approx(res["tether_tension"].values[win].max(), rel=1e-12)
+
+
+def test_seeds_need_a_model_that_takes_a_seed(tmp_path):
+    model = tmp_path / "noseed.py"
+    model.write_text(TINY_MODEL.replace("seed=0, ", "").replace("seed=seed, ", ""))
+    with pytest.raises(SweepError, match="takes no seed"):
+        floatsys.sweep(str(model), {"Hs": [1.0]}, seeds=2, tf=TF, dt=DT, scheduler="serial",
+                       progress=False)

@@ -19,7 +19,10 @@ from floatsys.sweep import power, store, worker
 #: Default local cluster: one single-threaded worker process per core of a 2-core machine
 #: (CasADi integrators hold the GIL, so threads would not run tasks in parallel).
 LOCAL_WORKERS = 2
-#: Dask retries of a task whose worker died (a task that raises is recorded, not retried).
+#: Dask retries of a task whose function raised (a failed simulation is caught and recorded
+#: inside the task, so this covers e.g. a worker that cannot import floatsys or the model).
+#: A task lost with its worker is rescheduled by the scheduler itself
+#: (``distributed.scheduler.allowed-failures``, default 3).
 DEFAULT_RETRIES = 3
 
 
@@ -190,6 +193,17 @@ def _dry_run(system: Any, model: Any, settings: worker.Settings) -> None:
         raise
 
 
+def _progress(total: int, enabled: bool) -> Any:
+    """A tqdm bar over the tasks, or a no-op one."""
+    if enabled:
+        from tqdm.auto import tqdm
+
+        return tqdm(total=total, desc="sweep", unit="task")
+    from floatsys.solvers import progress_bar
+
+    return progress_bar(total, False, "sweep")
+
+
 def _check_scheduler(scheduler: Any) -> None:
     if scheduler is None or type(scheduler).__name__ == "Client":
         return
@@ -337,7 +351,8 @@ def sweep(
     x0
         Initial state (``None``: the model's ``run_defaults["x0"]`` if any).
     retries
-        Dask retries of a task lost with its worker.
+        Dask retries of a task whose function raised outside its own error capture. A task
+        lost with its worker is rescheduled by the Dask scheduler (``allowed-failures``).
     solver_options
         Passed to :func:`floatsys.simulate`.
 
@@ -376,6 +391,12 @@ def sweep(
     if out is not None and not Path(out).parent.is_dir():
         raise SweepError(f"out: {out}: directory {Path(out).parent} does not exist")
     source, description = _source(system_or_model, dict(model_overrides or {}), g)
+    if source.kind == "model" and len(seed_list) > 1:
+        from floatsys.models_loader import load_model
+
+        if not worker.accepts(load_model(source.path).build, "seed"):
+            raise SweepError(f"seeds: {source.path} build() takes no seed, so every seed would "
+                             "give the same sea")
     if source.kind == "system" and len(seed_list) > 1:
         raise SweepError("seeds: a ready System has one wave realisation; pass a model name or "
                          "a builder(seed=...) to sweep seeds")
@@ -428,9 +449,7 @@ def sweep(
     tasks = grid_mod.make_tasks(g, seed_list, build_of)
     pending = [task for task in tasks if not records.done(task.key)]
 
-    from floatsys.solvers import progress_bar
-
-    bar = progress_bar(len(tasks), progress, "sweep")
+    bar = _progress(len(tasks), progress)
     bar.update(len(tasks) - len(pending))
     try:
         with _Runner(scheduler, retries) as runner:

@@ -67,8 +67,9 @@ def plot_power_matrix(ds: xr.Dataset, path: str | os.PathLike[str] | None = None
     for i, hv in enumerate(ds[h].values):
         for j, tv in enumerate(ds[t].values):
             v = float(da.values[i, j])
+            bright = v == v and mesh.norm(v) > 0.6  # dark text on the light end of viridis
             ax.text(tv, hv, "-" if v != v else f"{v:.3g}", ha="center", va="center",
-                    fontsize=7, color="w")
+                    fontsize=7, color="k" if bright else "w")
     fig.colorbar(mesh, ax=ax, label=f"{variable} (kW)")
     ax.set_xlabel(f"{t} ({ds[t].attrs.get('units', 's')})")
     ax.set_ylabel(f"{h} ({ds[h].attrs.get('units', 'm')})")

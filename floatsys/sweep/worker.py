@@ -92,12 +92,13 @@ class Source:
         module = load_model(self.path)
         kwargs = dict(self.overrides)
         kwargs.update(extra)
-        if _accepts(module.build, "seed"):
+        if accepts(module.build, "seed"):
             kwargs["seed"] = seed
         return module.build(**kwargs)
 
 
-def _accepts(fn: Callable[..., Any], name: str) -> bool:
+def accepts(fn: Callable[..., Any], name: str) -> bool:
+    """True when ``fn`` takes a keyword argument ``name`` (or ``**kwargs``)."""
     params = inspect.signature(fn).parameters
     return name in params or any(p.kind is inspect.Parameter.VAR_KEYWORD
                                  for p in params.values())
