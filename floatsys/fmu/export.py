@@ -56,6 +56,19 @@ def _path(name: str, value: Any) -> Path:
     return Path(value)
 
 
+def _wave_note(wave: Any) -> str:
+    """What the FMU fixed at build time about the wave (kind, seed, components)."""
+    if wave is None:
+        return ""
+    note = f"; wave: {type(wave).__name__}"
+    seed = getattr(wave, "seed", None)
+    if seed is not None:
+        n = getattr(wave, "n_components", None)
+        note += f" (seed {seed}" + (f", {n} components" if n is not None else "") + \
+            "; phases fixed at export, re-export to change them)"
+    return note
+
+
 def _identifier(name: str) -> str:
     ident = re.sub(r"\W", "_", name)
     if not ident or ident[0].isdigit():
@@ -199,7 +212,8 @@ def export_fmu(
                           generated=(f"{codegen.CASADI_STEM}.c",))
     desc = model_description.Description(
         model_name=name, model_identifier=ident, guid=guid,
-        description=f"floatsys model {name}: floating bodies in waves (one CasADi ODE)",
+        description=f"floatsys model {name}: floating bodies in waves (one CasADi ODE)"
+        + _wave_note(getattr(system, "wave", None)),
         generation_tool=f"floatsys {__version__}", sources=c_files,
         stop_time=float(stop_time if stop_time is not None else run.get("tf", 100.0)),
         step_size=float(step_size if step_size is not None else run.get("dt", 0.1)),
