@@ -363,7 +363,8 @@ def sweep(
         for per-item metrics). Variables: ``absorbed_power`` (W), ``pto_power``,
         ``tether_damper_power`` (W), ``max_tension`` (N), ``rms_motion``, ``max_motion`` (m or
         rad), ``measured_Hs`` (m), ``wave_power`` (W/m), ``capture_width`` (m), ``status``
-        (ok | failed), ``error``, ``wall_time`` (s). Failed tasks hold NaN and their error.
+        (ok | failed), ``error``, ``wall_time`` and ``cpu_time`` (s). Failed tasks hold NaN
+        and their error.
 
     Raises
     ------
