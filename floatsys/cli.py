@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Time-domain simulation of floating multibody systems in waves.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, module in COMMANDS.items():
+    for module in COMMANDS.values():
         try:
             mod = import_module(f"floatsys.commands.{module}")
         except ModuleNotFoundError as exc:

@@ -15,9 +15,13 @@ TRANSLATIONAL_DOFS: tuple[str, ...] = DOF_NAMES[:3]
 ROTATIONAL_DOFS: tuple[str, ...] = DOF_NAMES[3:]
 
 #: Unit of a displacement in each DOF.
-DOF_POSITION_UNITS: dict[str, str] = {d: ("m" if d in TRANSLATIONAL_DOFS else "rad") for d in DOF_NAMES}
+DOF_POSITION_UNITS: dict[str, str] = {
+    d: ("m" if d in TRANSLATIONAL_DOFS else "rad") for d in DOF_NAMES
+}
 #: Unit of a generalised force in each DOF.
-DOF_FORCE_UNITS: dict[str, str] = {d: ("N" if d in TRANSLATIONAL_DOFS else "N m") for d in DOF_NAMES}
+DOF_FORCE_UNITS: dict[str, str] = {
+    d: ("N" if d in TRANSLATIONAL_DOFS else "N m") for d in DOF_NAMES
+}
 
 #: Standard gravity (m/s^2). Used only where a user or a file names no other value explicitly.
 STANDARD_GRAVITY = 9.80665

@@ -91,12 +91,24 @@ class ModelError(FloatsysError, ValueError):
         super().__init__(f"{where}: {message}" if where else message)
 
 
+class ResultsFileError(FloatsysError, ValueError):
+    """A results file cannot be written or read."""
+
+
+class MissingResultsFileError(ResultsFileError, FileNotFoundError):
+    """A results file does not exist."""
+
+
 class SimulationError(FloatsysError, RuntimeError):
     """The integrator failed (step size underflow, non-finite state, ...)."""
 
 
 class FMUError(FloatsysError, RuntimeError):
     """Building, validating or running an FMU failed."""
+
+
+class FMUOptionError(FMUError, ValueError):
+    """An argument of ``export_fmu`` has a bad value."""
 
 
 class OCPError(FloatsysError, ValueError):

@@ -33,7 +33,7 @@ import numpy as np
 import xarray as xr
 
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, DOF_POSITION_UNITS
-from floatsys.errors import FloatsysError
+from floatsys.errors import FloatsysError, MissingResultsFileError, ResultsFileError
 
 #: Per-DOF motion outputs: output suffix -> results variable.
 _MOTION_SUFFIX = {"": "position", "_velocity": "velocity", "_acceleration": "acceleration"}
@@ -50,14 +50,6 @@ _CONNECTION_FIELDS = {
 
 #: ``<body>.<dof>.force_<kind>``; the kind (e.g. ``user:my.force``) may contain any character.
 _FORCE_RE = re.compile(r"^(.+)\.(" + "|".join(DOF_NAMES) + r")\.force_(.+)$")
-
-
-class ResultsFileError(FloatsysError, ValueError):
-    """A results file cannot be written or read."""
-
-
-class MissingResultsFileError(ResultsFileError, FileNotFoundError):
-    """A results file does not exist."""
 
 
 def _motion_units(kind: str) -> str:

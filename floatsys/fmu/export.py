@@ -21,7 +21,7 @@ from typing import Any
 import fmpy
 
 from floatsys import __version__
-from floatsys.errors import FMUError
+from floatsys.errors import FMUOptionError
 from floatsys.fmu import build, codegen, model_description
 from floatsys.fmu.variables import METHODS, build_layout
 
@@ -32,10 +32,6 @@ FMI_HEADERS = {
 }
 WRAPPER = {"2.0": "fmi2_wrapper.c", "3.0": "fmi3_wrapper.c"}
 _NAMESPACE = uuid.UUID("6f1c1a52-3d0e-4d8c-9a55-5a4c0f5e2b17")
-
-
-class FMUOptionError(FMUError, ValueError):
-    """An argument of :func:`export_fmu` has a bad value (also a ``ValueError``)."""
 
 
 def _number(name: str, value: Any, *, below: float | None = None) -> float:
