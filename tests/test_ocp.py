@@ -44,8 +44,9 @@ class HeaveDouble:
 
     name = "heave_double"
 
-    def __init__(self, period: float = 2.0, amplitude: float = 0.5, damping: float = 0.0) -> None:
-        self.m, self.a_inf, self.c, self.k_mem, self.a_mem = 1000.0, 500.0, 2.0e4, 2.0e3, 2.0
+    def __init__(self, period: float = 2.0, amplitude: float = 0.5, damping: float = 0.0,
+                 stiffness: float = 2.0e4) -> None:
+        self.m, self.a_inf, self.c, self.k_mem, self.a_mem = 1000.0, 500.0, stiffness, 2.0e3, 2.0
         self.x_exc = 5.0e3 * np.exp(0.3j)
         self.radiation = "state_space"
         self.states = [Sig("float.heave", "m", nominal=0.1),
@@ -299,3 +300,37 @@ def test_bad_solve_options() -> None:
         solve(problem, n_intervals=1)
     with pytest.raises(OCPError, match="dt"):
         solve(problem, dt=-0.1)
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_single_shooting_agrees_with_collocation(periodic: bool) -> None:
+    sysd = HeaveDouble()
+    window = (0.0, 4.0) if periodic else (6.0, 10.0)
+    kw = {"window": window, "periodic": periodic}
+    ref = solve(OptimalDamping(sysd, **kw), dt=0.05)
+    ss = solve(OptimalDamping(sysd, **kw), dt=0.05, transcription="single_shooting")
+    # RK4, 4 substeps of w h / 4 = pi / 80: ~1e-7 per period (measured); both sides converge
+    # to the same continuous optimum
+    assert ss.attrs["optimal_damping"] == pytest.approx(ref.attrs["optimal_damping"], rel=1e-5)
+    assert float(ss["objective"]) == pytest.approx(float(ref["objective"]), rel=1e-5)
+    np.testing.assert_allclose(ss["ocp_state"].values, ref["ocp_state"].values,
+                               atol=1e-5 * float(np.abs(ref["ocp_state"].values).max()))
+    if not periodic:
+        return  # many bang-bang controls from rest: quasi-Newton single shooting is slow
+    tv = solve(OptimalDamping(sysd, kind="time_varying", bounds=(0.0, 2000.0), **kw), dt=0.05,
+               transcription="single_shooting",
+               ipopt_options={"hessian_approximation": "limited-memory"})
+    tv_ref = solve(OptimalDamping(sysd, kind="time_varying", bounds=(0.0, 2000.0), **kw),
+                   dt=0.05)
+    assert float(tv["objective"]) == pytest.approx(float(tv_ref["objective"]), rel=1e-4)
+
+
+def test_a_direction_without_restoring_force_is_gauge_fixed() -> None:
+    # no hydrostatic stiffness: any constant heave offset is another periodic solution; the
+    # OCP fixes it by a zero mean and still finds the frequency-domain optimum (C = 0)
+    sysd = HeaveDouble(stiffness=0.0)
+    _, z = sysd.impedance(np.pi)
+    res = solve(OptimalDamping(sysd, window=(0.0, 4.0)), dt=0.05)
+    assert res.attrs["optimal_damping"] == pytest.approx(abs(z), rel=1e-4)
+    heave = res["ocp_state"].sel(state="float.heave").values[:-1]
+    assert abs(heave.mean()) < 1e-9 * np.abs(heave).max()

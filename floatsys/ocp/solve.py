@@ -39,6 +39,10 @@ DEFAULT_IPOPT: dict[str, Any] = {
 }
 
 
+#: Wave periods the initial-guess run continues past a periodic window (transient decay).
+SETTLE_PERIODS = 10
+
+
 def _ipopt_options(user: Mapping[str, Any] | None) -> dict[str, Any]:
     opts = dict(DEFAULT_IPOPT)
     for key, value in (user or {}).items():
@@ -170,14 +174,15 @@ def solve(
     problem
         :class:`~floatsys.ocp.OptimalDamping` or :class:`~floatsys.ocp.ReactiveControl`.
     transcription
-        ``"collocation"`` (Legendre, ``degree``) or ``"multiple_shooting"`` (RK4, ``substeps``).
+        ``"collocation"`` (Legendre, ``degree``), ``"multiple_shooting"`` or
+        ``"single_shooting"`` (RK4, ``substeps``); see :mod:`floatsys.ocp.transcription`.
     n_intervals, dt
         Number of intervals over the horizon, or their length in s (default: a twentieth of the
         wave period). The control is constant on each interval.
     degree
         Collocation polynomial degree.
     substeps
-        RK4 steps per interval for multiple shooting.
+        RK4 steps per interval for multiple and single shooting.
     warm_start
         A results Dataset (from ``floatsys.simulate`` or from ``solve``) covering the horizon:
         its motions (``position``/``velocity``, or ``ocp_state``) and controls
@@ -217,14 +222,16 @@ def solve(
     if st.control == "force":
         # a passive damper of the physical damping scale gives the guess and the force scale
         damped = replace(st, control="damping", bounds=(0.0, math.inf))
-        x_default = simulate_guess(damped, grid, st.damping_scale, t_from=0.0)
+        x_default = simulate_guess(damped, grid, st.damping_scale, t_from=0.0,
+                                   settle_periods=SETTLE_PERIODS if st.periodic else 0)
         g = _gain_at(st, grid.nodes, x_default)
         c_guess = np.clip(st.damping_scale * g[:-1], *st.bounds)
         if not math.isfinite(st.nominal):
             peak = float(np.abs(c_guess).max())
             st = replace(st, nominal=peak if math.isfinite(peak) and peak > 0 else 1.0)
     else:
-        x_default = simulate_guess(st, grid, c0, t_from=0.0)
+        x_default = simulate_guess(st, grid, c0, t_from=0.0,
+                                   settle_periods=SETTLE_PERIODS if st.periodic else 0)
         c_guess = np.full(grid.n, c0)
     if warm_start is not None:
         x_guess, c_guess = _guess_from_dataset(st, grid, warm_start, x_default, c0)

@@ -12,6 +12,13 @@ Two transcriptions of the same statement, both on the system's ONE ODE ``ode(t, 
     States at the nodes only; each interval is integrated by ``substeps`` fixed RK4 steps
     with the absorbed energy as an extra quadrature state; continuity constraints at the
     nodes.
+``"single_shooting"``
+    The same RK4 intervals chained from the initial state (a decision variable only for a
+    periodic window): the controls (and that state) are the only variables. Much the smallest
+    NLP for a constant damping of a large model (e.g. 84 states with the radiation memory),
+    but the sensitivities of an unstable or long run are poorly conditioned: use it for
+    damped systems and moderate horizons; use a quasi-Newton Hessian
+    (``ipopt_options={"hessian_approximation": "limited-memory"}``) for many controls.
 
 The control of an interval (the damping parameter, a damping coefficient b_k, or a force u_k) is
 constant on the interval. States are scaled by their nominal values and the control by its
@@ -31,7 +38,8 @@ import numpy as np
 from floatsys.errors import OCPError
 from floatsys.ocp.problem import Statement
 
-Transcription = Literal["collocation", "multiple_shooting"]
+Transcription = Literal["collocation", "multiple_shooting", "single_shooting"]
+TRANSCRIPTIONS = ("collocation", "multiple_shooting", "single_shooting")
 
 
 def collocation_coefficients(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -229,28 +237,64 @@ def _shooting_interval(rhs: ca.Function, nx: int, substeps: int, sx: np.ndarray)
 
 
 def simulate_guess(st: Statement, grid: Grid, c_value: float | np.ndarray, t_from: float = 0.0,
-                   substeps: int = 4) -> np.ndarray:
+                   substeps: int = 4, settle_periods: int = 0) -> np.ndarray:
     """Integrate the ODE (RK4, fixed step h/substeps) from the initial state at ``t_from``
-    to the grid's end with the control held at ``c_value``; return the states at the nodes.
+    with the control held at ``c_value``; return the states at the grid's nodes.
 
-    Used only as an initial guess: for a periodic window the integration starts at 0 so that the
-    start-up transient has (mostly) decayed by the window.
+    Used only as an initial guess. For a periodic window the integration starts at ``t_from``
+    and runs on for whole windows (at least ``settle_periods`` wave periods beyond the window,
+    so the start-up transient decays); the last window is returned: the forcing is periodic
+    over the window, so that shift keeps its phase.
     """
     nx = len(st.model.states)
     rhs = _rhs(st)
-    ones = np.ones(nx)
-    step = _shooting_interval(rhs, nx, substeps, ones)
+    step = _shooting_interval(rhs, nx, substeps, np.ones(nx))
     h = grid.h
     n_before = max(0, round((grid.t0 - t_from) / h))
-    n_total = n_before + grid.n
+    n_shift = 0
+    if settle_periods > 0:
+        n_shift = math.ceil(settle_periods * st.wave_period / (grid.n * h)) * grid.n
+    n_total = n_before + grid.n + n_shift
     t_start = grid.t0 - n_before * h
     cv = np.broadcast_to(np.asarray(c_value, dtype=float).ravel(), (grid.n,))
-    c_all = np.concatenate([np.full(n_before, cv[0]), cv])
+    c_all = np.concatenate([np.full(n_before, cv[0]), np.tile(cv, 1 + n_shift // grid.n)])
     acc = step.mapaccum("guess", n_total, [2], [0])
     tks = t_start + h * np.arange(n_total)
     xs = np.asarray(acc(tks[None, :], h, st.x0, c_all[None, :], st.p)[0])
     traj = np.hstack([st.x0[:, None], xs])
-    return traj[:, n_before:]
+    return traj[:, n_before + n_shift:]
+
+
+def neutral_directions(st: Statement, t: float, x_ref: np.ndarray, rel: float = 1e-9
+                       ) -> np.ndarray:
+    """Directions of rigid displacement with no restoring force (e.g. a common surge of a
+    moored-free pair): unit vectors n over the state vector, nonzero only in the displacement
+    states ``<body>.<dof>``, with ``d xdot / dx . n = 0`` at (t, x_ref).
+
+    Returns
+    -------
+    numpy.ndarray
+        (nx, k), k = 0 when every displacement is restrained.
+    """
+    from floatsys.conventions import DOF_NAMES
+
+    model = st.model
+    names = [s.name for s in model.states]
+    pos = [i for i, nm in enumerate(names) if nm.rpartition(".")[2] in DOF_NAMES]
+    if not pos:
+        return np.zeros((len(names), 0))
+    rhs = _rhs(st)
+    x = ca.SX.sym("x", len(names))
+    c = ca.SX.sym("c")
+    jac = ca.Function("ocp_state_jacobian", [x, c], [ca.jacobian(rhs(t, x, c, st.p)[0], x)])
+    c_ref = st.nominal if st.control != "force" else 0.0
+    j = np.asarray(jac(x_ref, c_ref))[:, pos]
+    _, sv, vt = np.linalg.svd(j)
+    scale = max(float(sv.max()) if sv.size else 0.0, 1e-300)
+    null = vt[np.concatenate([sv, np.zeros(len(pos) - sv.size)]) <= rel * scale]
+    out = np.zeros((len(names), null.shape[0]))
+    out[pos] = null.T
+    return out
 
 
 def transcribe(
@@ -278,18 +322,24 @@ def transcribe(
     power_scale
         Scale of the mean power (W) for the objective.
     """
-    if method not in ("collocation", "multiple_shooting"):
-        raise OCPError(f"transcription: {method!r} is not 'collocation' or 'multiple_shooting'")
+    if method not in TRANSCRIPTIONS:
+        raise OCPError(f"transcription: {method!r} is not one of {', '.join(TRANSCRIPTIONS)}")
     if method == "collocation" and not (isinstance(degree, int) and 1 <= degree <= 9):
         raise OCPError(f"degree: {degree!r} must be an integer in 1..9")
-    if method == "multiple_shooting" and not (isinstance(substeps, int) and substeps >= 1):
+    if method != "collocation" and not (isinstance(substeps, int) and substeps >= 1):
         raise OCPError(f"substeps: {substeps!r} must be a positive integer")
     model = st.model
     nx = len(model.states)
     n, h = grid.n, grid.h
     rhs = _rhs(st)
     opti = ca.Opti()
-    X = opti.variable(nx, n + 1)
+    single = method == "single_shooting"
+    if single:
+        # the node states are expressions of the initial state and the controls
+        X0: ca.MX | ca.DM = opti.variable(nx) if st.periodic else ca.DM(st.x0 / x_scale)
+        X = X0
+    else:
+        X = opti.variable(nx, n + 1)
     n_c = 1 if st.control == "parameter" else n
     c = opti.variable(1, n_c)
     c_phys = st.nominal * c
@@ -312,6 +362,15 @@ def transcribe(
             all_stroke = ca.horzcat(stroke, node_stroke)
             opti.subject_to(opti.bounded(-1, all_stroke / st.stroke_limit, 1))
             info["stroke"] = all_stroke
+    elif single:
+        run = _shooting_interval(rhs, nx, substeps, x_scale).mapaccum("ocp_run", n, [2], [0])
+        x_end, energy = run(tk, h, X0, ca.repmat(c_phys, 1, n // n_c), p)
+        X = ca.horzcat(X0, x_end)
+        if st.stroke_limit is not None:
+            node_stroke = rhs.map(n + 1)(grid.nodes[None, :], x_scale[:, None] * X,
+                                         _node_control(c_phys, n_c), p)[3]
+            opti.subject_to(opti.bounded(-1, node_stroke / st.stroke_limit, 1))
+            info["stroke"] = node_stroke
     else:
         interval = _shooting_interval(rhs, nx, substeps, x_scale).map(n)
         x_end, energy = interval(tk, h, X[:, :-1], c_phys, p)
@@ -322,8 +381,17 @@ def transcribe(
             opti.subject_to(opti.bounded(-1, node_stroke / st.stroke_limit, 1))
             info["stroke"] = node_stroke
 
-    if st.periodic:
+    if single and not st.periodic:
+        pass  # the initial state is fixed in X0
+    elif st.periodic:
         opti.subject_to(X[:, 0] == X[:, -1])
+        neutral = neutral_directions(st, grid.t0, x_guess.mean(axis=1))
+        if neutral.size:
+            # a shift along a direction with no restoring force is another periodic solution:
+            # fix the gauge by a zero mean displacement along it over the window
+            mean_x = ca.sum2(x_scale[:, None] * X[:, :-1]) / n
+            opti.subject_to(ca.DM(neutral.T) @ mean_x / ca.DM(neutral.T @ x_scale) == 0)
+            info["neutral_directions"] = ca.DM(neutral)
     else:
         opti.subject_to(X[:, 0] == st.x0 / x_scale)
 
@@ -350,7 +418,10 @@ def transcribe(
                 opti.subject_to(before / (power_scale * h) >= 0)
     opti.minimize(-mean_power / power_scale)
 
-    opti.set_initial(X, x_guess / x_scale[:, None])
+    if not single:
+        opti.set_initial(X, x_guess / x_scale[:, None])
+    elif st.periodic:
+        opti.set_initial(X0, x_guess[:, 0] / x_scale)
     cg = np.asarray(c_guess, dtype=float).ravel()
     opti.set_initial(c, (cg[:n_c] / st.nominal)[None, :])
     if Xc is not None:
