@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import OES_SPHERE_OUT, RM3_NUMERIC, shared_file
+from conftest import OES_SPHERE_OUT, RM3_NUMERIC, RM3_OUT, shared_file
 from test_irf import exact_k, physical_kernel, synthetic_hydro
 
 from floatsys.errors import FitError
@@ -183,6 +183,22 @@ def test_rm3_coupling_pairs_are_fitted():
     # float-spar heave coupling damping within 5 % of its peak (R2_K tolerance 1e-3 and the
     # passivity correction)
     assert np.abs(h[:, i, j].real - b).max() < 0.05 * np.abs(b).max()
+
+
+def test_rm3_heave_pair_passivity_check_on_refined_grid():
+    """Regression: the refined passivity grid was scaled by its own diagonal maxima, and a DOF
+    whose G_ii is not positive there was dropped (ValueError in passivity, RM3 heave pair)."""
+    hydro = _read(shared_file(RM3_OUT), 1000.0)
+    dofs = ["float.heave", "spar.heave"]
+    hydro = hydro.sel(influenced_dof=dofs, radiating_dof=dofs).copy(deep=True)
+    # body-to-body coupling dropped, as System(coupling=False) does
+    for name in ("radiation_damping", "added_mass", "added_mass_inf"):
+        hydro[name].loc[{"influenced_dof": dofs[0], "radiating_dof": dofs[1]}] = 0.0
+        hydro[name].loc[{"influenced_dof": dofs[1], "radiating_dof": dofs[0]}] = 0.0
+    fit = fit_radiation(hydro, dofs=dofs)
+    assert fit.stable and fit.is_passive
+    margin, w_worst = fit.passivity()
+    assert margin >= -1e-9 and w_worst >= 0
 
 
 def test_example_buoy_heave_order_vs_reference():

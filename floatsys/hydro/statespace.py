@@ -266,17 +266,19 @@ class RadiationFit:
             the poles' imaginary parts.
         """
         w = self.passivity_grid() if omega is None else np.asarray(omega, dtype=float)
-        g, _ = self._scaled_hermitian(w)
+        g, scale = self._scaled_hermitian(w)
         if g is None:
             return 0.0, 0.0
         lam = np.linalg.eigvalsh(g)
         top = float(lam[:, -1].max())
         if omega is None:
-            # a minimum can fall between grid points: resolve each local minimum on a sub-grid
+            # a minimum can fall between grid points: resolve each local minimum on a sub-grid,
+            # scaled as the main grid (its own diagonal maxima could differ, or vanish)
             w_fine = _refine_minima(w, lam[:, 0])
-            g_fine, _ = self._scaled_hermitian(w_fine)
-            w = np.concatenate([w, w_fine])
-            lam = np.concatenate([lam, np.linalg.eigvalsh(g_fine)])
+            if w_fine.size:
+                g_fine, _ = self._scaled_hermitian(w_fine, scale)
+                w = np.concatenate([w, w_fine])
+                lam = np.concatenate([lam, np.linalg.eigvalsh(g_fine)])
         lo = lam[:, 0]
         k = int(np.argmin(lo))
         return (float(lo[k] / top) if top > 0 else float(lo[k])), float(w[k])
@@ -304,16 +306,24 @@ class RadiationFit:
         extra = np.abs(lam.imag[lam.imag > 0])
         return np.unique(np.concatenate([[0.0], grid, extra, extra * 0.99, extra * 1.01]))
 
-    def _scaled_hermitian(self, w: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+    def _scaled_hermitian(
+        self, w: np.ndarray, scale: np.ndarray | None = None
+    ) -> tuple[np.ndarray | None, np.ndarray]:
+        """``S G(w) S`` over the DOFs with a positive scale, and the scale ``S`` (diagonal).
+
+        ``scale`` (from an earlier call) fixes ``S``; by default ``S_ii = 1 / sqrt(max_w G_ii)``
+        on ``w``, zero for DOFs whose G_ii is never positive there.
+        """
         h = self.frequency_response(w)
         g = h + np.conj(np.swapaxes(h, 1, 2))
-        d = np.einsum("wii->wi", g).real.max(axis=0)
-        active = d > 0
+        if scale is None:
+            d = np.einsum("wii->wi", g).real.max(axis=0)
+            scale = np.where(d > 0, 1.0 / np.sqrt(np.where(d > 0, d, 1.0)), 0.0)
+        active = scale > 0
         if not np.any(active):
-            return None, d
-        s = np.where(active, 1.0 / np.sqrt(np.where(active, d, 1.0)), 0.0)
-        g = g[:, active][:, :, active] * np.outer(s[active], s[active])[None]
-        return g, s
+            return None, scale
+        g = g[:, active][:, :, active] * np.outer(scale[active], scale[active])[None]
+        return g, scale
 
     def report_table(self) -> str:
         """The fit report as a printable table."""
