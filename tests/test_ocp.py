@@ -203,7 +203,7 @@ def test_time_varying_damping_beats_the_best_constant_within_the_same_bounds() -
 
 
 def test_time_varying_law_equals_the_damping_parameter() -> None:
-    # b(t) fixed to one value through the input law must give what the ODE parameter gives
+    # b(t) per interval, all fixed to one value, must give what the constant parameter gives
     sysd = HeaveDouble()
     b = 1500.0
     const = solve(OptimalDamping(sysd, bounds=(b, b), window=(0.0, 4.0)), dt=0.05)

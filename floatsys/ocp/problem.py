@@ -52,10 +52,11 @@ class OptimalDamping:
     kind
         ``"constant"``: one coefficient (N s/m) for the whole horizon, the ODE parameter
         ``<damper>.damping`` becomes a decision variable. ``"time_varying"``: a coefficient b(t)
-        per transcription interval (semi-active control), applied as the input
-        ``<damper>.force_input = b(t) * dF/db`` (the force a damper of coefficient b would add,
-        i.e. ``-b v_rel`` for a PTO, ``+b de/dt`` for a tether) with the ``<damper>.damping``
-        parameter held at 0.
+        per transcription interval (semi-active control): the ODE parameter
+        ``<damper>.damping`` takes the interval's value, so the damper acts through the
+        system's own law (for a PTO ``F = -b(t) v_rel``, the same as the input
+        ``<pto>.force_input = -b(t) v_rel`` with the parameter at 0; for a tether the slack
+        limit also clips the damper force, which an added input would not see).
     bounds
         ``(b_min, b_max)`` in N s/m; ``b_max`` may be ``inf``.
     window
@@ -125,14 +126,15 @@ class Statement:
     model
         The system's ``OdeModel`` (state-space radiation).
     control
-        ``"parameter"`` (constant damping), ``"damping"`` (b per interval), ``"force"``.
+        ``"parameter"`` (constant damping), ``"damping"`` (the damping parameter per
+        interval), ``"force"`` (the PTO force input per interval).
     p
         Parameter vector (overrides applied; the damper's damping and, for reactive control, the
         PTO stiffness zeroed where the problem says so).
     damping_index
         Index of ``<damper>.damping`` in p.
     input_index
-        Index of ``<damper>.force_input`` in u (None when the input is not used).
+        Index of ``<pto>.force_input`` in u (reactive control only, else None).
     t0, t_end
         The optimisation horizon (s).
     window
@@ -374,7 +376,7 @@ def state_problem(problem: Problem) -> Statement:
     kind = _resolve_component(model, name, field_name)
     ic = params.index(f"{name}.damping")
     ii: int | None = None
-    if control != "parameter":
+    if control == "force":
         if f"{name}.force_input" not in inputs:
             raise OCPError(f"{field_name}: the system has no input '{name}.force_input'")
         ii = inputs.index(f"{name}.force_input")

@@ -163,7 +163,9 @@ def _rhs(st: Statement) -> ca.Function:
     p = ca.SX.sym("p", len(model.parameters))
     u = ca.SX.zeros(nu)
     ic = st.damping_index
-    if st.control == "parameter":
+    if st.control in ("parameter", "damping"):
+        # the damper's own law with the coefficient c (one value, or one per interval): the
+        # ODE as it is, slack and smoothing included
         p_eff = ca.vertcat(p[:ic], c, p[ic + 1:])
         g = st.gain(t, x, u, p_eff)
         power = c * g**2
@@ -171,9 +173,8 @@ def _rhs(st: Statement) -> ca.Function:
         p_eff = p
         g = st.gain(t, x, u, p)
         ii = st.input_index
-        force_in = c * g if st.control == "damping" else c
-        u = ca.vertcat(u[:ii], force_in, u[ii + 1:])
-        power = force_in * g
+        u = ca.vertcat(u[:ii], c, u[ii + 1:])
+        power = c * g
     xdot = model.ode(t, x, u, p_eff)
     force = st.force(t, x, u, p_eff)
     stroke = st.stroke(t, x, u, p_eff)
