@@ -64,6 +64,27 @@ def _scalar(owner: str, name: str, value: Any, *, positive: bool = False,
     return v
 
 
+def _flag(owner: str, name: str, value: Any) -> bool:
+    """A bool (or the integer 0 or 1); any other value (``"no"``, ``2``) is a ModelError."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise ModelError(f"expected True or False, got {value!r}", owner=owner, field=name)
+
+
+def _dof_names(owner: str, value: Any) -> tuple[str, ...]:
+    """``active_dofs`` as a tuple of names: one name, or an iterable of names."""
+    if isinstance(value, str):
+        return (value,)
+    try:
+        active = tuple(value)
+    except TypeError as exc:
+        raise ModelError(f"expected a sequence of DOF names from {list(DOF_NAMES)}, got "
+                         f"{value!r}", owner=owner, field="active_dofs") from exc
+    return active
+
+
 @dataclass(frozen=True, eq=False)
 class Body:
     """A rigid body (the reference ``RigidBody``).
@@ -101,7 +122,7 @@ class Body:
         Name of this body in the system's HydroData (e.g. ``"body1"``); ``None``: no BEM data
         (no excitation or radiation).
     fixed
-        A fixed body has no states; it stays at ``x0`` (it can still anchor tethers).
+        (bool) A fixed body has no states; it stays at ``x0`` (it can still anchor tethers).
     active_dofs
         DOFs that move, e.g. ``("surge", "heave", "pitch")``; the others are held at zero.
     hydrostatics
@@ -111,7 +132,7 @@ class Body:
         gravity part of the restoring moment (``-m g zG`` in C44/C55, ``m g xG`` in C46, ...) is
         carried by the weight term (the CG lever arm turns with the body), never by hydrostatics.
     drag_in_still_water
-        Compute drag with still water even when a wave is present (deeply submerged bodies,
+        (bool) Compute drag with still water even when a wave is present (deeply submerged bodies,
         the reference ``F_Drag_Inc(..., 0)``).
     """
 
@@ -145,8 +166,10 @@ class Body:
                              f"'-' (no dots), got {name!r}", owner=str(name), field="name")
         set_ = object.__setattr__
         set_(self, "mass", _scalar(name, "mass", self.mass, positive=True))
-        active = tuple(self.active_dofs) if not isinstance(self.active_dofs, str) else (
-            self.active_dofs,)
+        set_(self, "fixed", _flag(name, "fixed", self.fixed))
+        set_(self, "drag_in_still_water",
+             _flag(name, "drag_in_still_water", self.drag_in_still_water))
+        active = _dof_names(name, self.active_dofs)
         unknown = [d for d in active if d not in DOF_NAMES]
         if unknown:
             raise ModelError(f"unknown DOF names {unknown}; expected some of {list(DOF_NAMES)}",
@@ -194,8 +217,6 @@ class Body:
             raise ModelError("hydrostatics='matrix' needs hydro_body (the matrix comes from the "
                              "hydro data)", owner=name, field="hydrostatics")
         set_(self, "hydrostatics", mode)
-        set_(self, "fixed", bool(self.fixed))
-        set_(self, "drag_in_still_water", bool(self.drag_in_still_water))
 
     # ------------------------------------------------------------------ derived quantities
     @property

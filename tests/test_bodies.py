@@ -61,6 +61,11 @@ def test_mass_matrix_gives_the_rigid_body_kinetic_energy():
         (dict(added_mass_inf=np.full((6, 6), np.nan)), "added_mass_inf"),
         (dict(hydrostatics="both"), "hydrostatics"),
         (dict(hydrostatics="matrix"), "hydrostatics"),
+        (dict(active_dofs=3), "active_dofs"),
+        (dict(fixed="no"), "fixed"),
+        (dict(fixed=2), "fixed"),
+        (dict(drag_in_still_water="no"), "drag_in_still_water"),
+        (dict(drag_in_still_water=2.0), "drag_in_still_water"),
     ],
 )
 def test_validation_names_body_and_field(kw, field):
@@ -92,6 +97,10 @@ def test_dofs_ordered_and_fixed_bodies_have_none():
     assert body.active_dofs == ("surge", "heave", "pitch")
     fixed = Body("g", mass=1.0, inertia=np.eye(3), fixed=True)
     assert fixed.free_dofs == ()
+    # numpy booleans and the integers 0 / 1 are flags too
+    assert Body("g", mass=1.0, inertia=np.eye(3), fixed=np.bool_(True)).fixed is True
+    assert Body("g", mass=1.0, inertia=np.eye(3), drag_in_still_water=0).drag_in_still_water \
+        is False
 
 
 def test_default_hydrostatics_mode():
