@@ -6,12 +6,19 @@ point) and move with the body's full rotation ``R = Rz(yaw) Ry(pitch) Rx(roll)``
 coordinates. The line force acts along the straight line between the two points, equal and
 opposite on the two bodies, with moments ``(R p) x F`` about each body reference point.
 
-Slack: a line cannot push. The raw line force ``T = spring(e) + damper(e_dot) + force_input``
-becomes ``tension = 0.5 (T + sqrt(T^2 + (k eps)^2))`` with ``eps = <name>.slack_smoothing`` (m)
-and ``k`` the line stiffness: a smooth maximum whose error is at most ``k eps / 2`` (at ``T=0``)
-and ``(k eps)^2 / (4 |T|)`` away from it, so it tends to the exact ``max(0, T)`` as
-``eps -> 0``; ``eps = 0`` is the exact maximum. The smoothing keeps the right-hand side
-differentiable for the adaptive implicit solvers.
+Slack: a line cannot push, and a slack line (shorter than its natural length, ``e < 0``)
+carries no force, its damper included: the damper acts only while the line is taut. The raw line
+force ``T = spring(e) + H(e) damper(e_dot) + force_input``, with ``H`` a C1 step of the
+elongation (0 for ``e <= 0``, 1 for ``e >= eps``, ``s^2 (3 - 2 s)`` with ``s = e / eps``
+between), becomes ``tension = 0.5 (T + sqrt(T^2 + (k eps)^2))`` with
+``eps = <name>.slack_smoothing`` (m) and ``k`` the line stiffness: a smooth maximum whose error
+is at most ``k eps / 2`` (at ``T=0``) and ``(k eps)^2 / (4 |T|)`` away from it. The step is
+exact outside the band ``0 < e < eps``, so both tend to the exact law
+``max(0, spring + [e > 0] damper + force_input)`` as ``eps -> 0``; ``eps = 0`` is that exact
+law. Without the step the damper of a re-stretching slack line (``e < 0``, ``e_dot > 0``) would
+pull before the line is taut. The smoothing keeps the right-hand side differentiable for the
+adaptive implicit solvers. ``force_input`` (e.g. a winch) is added before the slack limit and is
+not gated by the step.
 
 Parameters: a linear spring (``stiffness``) is the ODE parameter ``<name>.stiffness`` (N/m); a
 tabulated spring (``spring_table``) is fixed and scaled by ``<name>.spring_scale`` (-, default 1).
@@ -84,6 +91,36 @@ def piecewise_linear(x: Any, table: tuple[np.ndarray, np.ndarray]) -> Any:
     return out
 
 
+def _number(owner: str, name: str, value: Any) -> float:
+    """``float(value)``, or a :class:`ModelError` naming the field for a non-number."""
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise ModelError(f"expected a number, got {value!r}", owner=owner, field=name)
+    try:
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"expected a number, got {value!r}", owner=owner, field=name) from exc
+
+
+def _flag(owner: str, name: str, value: Any) -> bool:
+    """A bool (or the integer 0 or 1); any other value (``"no"``, ``2``) is a ModelError."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise ModelError(f"expected True or False, got {value!r}", owner=owner, field=name)
+
+
+def smooth_step(value: Any, width: Any) -> Any:
+    """Unit step that ramps from 0 at ``value = 0`` to 1 at ``value = width``.
+
+    ``s^2 (3 - 2 s)`` with ``s = clip(value / width, 0, 1)``: exactly 0 for ``value <= 0`` and 1
+    for ``value >= width``, with a continuous derivative. Width 0 is the exact step
+    (1 for ``value > 0``, 0 otherwise: a line at exactly its natural length is slack).
+    """
+    s = ca.fmin(ca.fmax(value / ca.fmax(width, 1e-300), 0), 1)
+    return ca.if_else(width > 0, s**2 * (3 - 2 * s), ca.if_else(value > 0, 1, 0))
+
+
 def smooth_max0(value: Any, width: Any) -> Any:
     """Smooth ``max(0, value)``: ``0.5 (value + sqrt(value^2 + width^2))``; exact for width 0.
 
@@ -117,7 +154,8 @@ class Tether:
     natural_length
         Unstretched length (m); ``None``: attachment distance at the reference positions.
     slack
-        ``True``: the line cannot push (smoothed, see module notes).
+        ``True`` (a bool): the line cannot push and carries no force while slack, its damper
+        included (smoothed, see module notes).
     slack_smoothing
         Default of the parameter ``<name>.slack_smoothing`` (m).
     """
@@ -155,7 +193,7 @@ class Tether:
             raise ModelError("give exactly one of stiffness (linear spring) or spring_table",
                              owner=n, field="stiffness")
         if self.stiffness is not None:
-            k = float(self.stiffness)
+            k = _number(n, "stiffness", self.stiffness)
             if not np.isfinite(k) or k < 0:
                 raise ModelError(f"must be finite and >= 0, got {self.stiffness!r}", owner=n,
                                  field="stiffness")
@@ -167,23 +205,23 @@ class Tether:
                 raise ModelError("give damping or damper_table, not both", owner=n,
                                  field="damping")
             set_(self, "damper_table", _table(n, "damper_table", self.damper_table))
-        c = float(self.damping)
+        c = _number(n, "damping", self.damping)
         if not np.isfinite(c) or c < 0:
             raise ModelError(f"must be finite and >= 0, got {self.damping!r}", owner=n,
                              field="damping")
         set_(self, "damping", c)
         if self.natural_length is not None:
-            length = float(self.natural_length)
+            length = _number(n, "natural_length", self.natural_length)
             if not np.isfinite(length) or length < 0:
                 raise ModelError(f"must be finite and >= 0, got {self.natural_length!r}",
                                  owner=n, field="natural_length")
             set_(self, "natural_length", length)
-        eps = float(self.slack_smoothing)
+        eps = _number(n, "slack_smoothing", self.slack_smoothing)
         if not np.isfinite(eps) or eps < 0:
             raise ModelError(f"must be finite and >= 0, got {self.slack_smoothing!r}", owner=n,
                              field="slack_smoothing")
         set_(self, "slack_smoothing", eps)
-        set_(self, "slack", bool(self.slack))
+        set_(self, "slack", _flag(n, "slack", self.slack))
 
     @property
     def bodies(self) -> tuple[str, ...]:
@@ -248,7 +286,7 @@ class Tether:
         params
             Parameter symbols by name.
         force_input
-            Added to the raw line force (N) before the slack limit.
+            Added to the raw line force (N) before the slack limit (not gated by the step).
         natural_length
             Unstretched length (m).
 
@@ -285,8 +323,12 @@ class Tether:
             damper = params[f"{n}.damping"] * rate
         else:
             damper = params[f"{n}.damper_scale"] * piecewise_linear(rate, self.damper_table)
-        raw = spring + damper + force_input
-        tension = smooth_max0(raw, k_ref * params[f"{n}.slack_smoothing"]) if self.slack else raw
+        if self.slack:
+            eps = params[f"{n}.slack_smoothing"]
+            raw = spring + smooth_step(elong, eps) * damper + force_input
+            tension = smooth_max0(raw, k_ref * eps)
+        else:
+            tension = spring + damper + force_input
         f_a = tension * unit
         out: dict[str, Any] = {
             "force_a": ca.vertcat(f_a, ca.cross(la, f_a)),
@@ -349,7 +391,7 @@ class LinearPTO:
                 raise ModelError(f"unknown DOF {getattr(self, f)!r}; expected one of "
                                  f"{list(DOF_NAMES)}", owner=n, field=f)
         for f in ("damping", "stiffness"):
-            v = float(getattr(self, f))
+            v = _number(n, f, getattr(self, f))
             if not np.isfinite(v):
                 raise ModelError(f"must be finite, got {v}", owner=n, field=f)
             object.__setattr__(self, f, v)

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from floatsys.bodies import Body
-from floatsys.connections import LinearPTO, Tether, piecewise_linear, smooth_max0
+from floatsys.connections import LinearPTO, Tether, piecewise_linear, smooth_max0, smooth_step
 from floatsys.errors import ModelError
 from floatsys.system import System
 
@@ -97,6 +97,51 @@ def test_slack_line_never_pushes_and_smoothing_converges():
     assert errors[0] > errors[1] > errors[2]
 
 
+def test_slack_line_damper_carries_no_force_and_smoothing_converges():
+    """A slack line re-stretching fast (e < 0, e_dot > 0) must not pull through its damper."""
+    k, c = 1e4, 5e4
+    tether = Tether("line", "a", P_A, None, X0_A + P_A + np.array([0, 0, -10.0]), stiffness=k,
+                    damping=c)
+    zero = np.zeros(6)
+    up = np.r_[0, 0, 2.0, 0, 0, 0]  # body moving up at 2 m/s: the line lengthens
+    for eps in (0.0, 1e-3):
+        params = {"line.stiffness": k, "line.damping": c, "line.slack_smoothing": eps}
+        for dz in (-0.5, -0.05, -1e-4):  # slack: k e + c e_dot > 0 but no force
+            out = _evaluate(tether, np.r_[0, 0, dz, 0, 0, 0], up, zero, zero, params)
+            assert out["elongation"][0] < 0 and out["elongation_rate"][0] > 0
+            assert k * out["elongation"][0] + c * out["elongation_rate"][0] > 0
+            # only the smooth-max floor (k eps)^2 / (4 |k e|) of the spring term is left
+            assert out["tension"][0] <= (k * eps) ** 2 / (4 * k * abs(dz)) + 1e-12
+        # taut beyond the ramp band: the full spring + damper law
+        for dz in (2e-3, 0.1):
+            out = _evaluate(tether, np.r_[0, 0, dz, 0, 0, 0], up, zero, zero, params)
+            raw = k * out["elongation"][0] + c * out["elongation_rate"][0]
+            assert out["tension"][0] == pytest.approx(raw, rel=(k * eps) ** 2 / (2 * raw**2)
+                                                      + 1e-12)
+    # inside the band 0 < e < eps the damper ramps in; its error vanishes with eps
+    errors = []
+    for eps in (1e-2, 1e-3, 1e-4):
+        params = {"line.stiffness": k, "line.damping": c, "line.slack_smoothing": eps}
+        out = _evaluate(tether, np.r_[0, 0, 1e-3, 0, 0, 0], up, zero, zero, params)
+        raw = k * out["elongation"][0] + c * out["elongation_rate"][0]
+        errors.append(abs(out["tension"][0] - raw))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] <= 0.5 * k * 1e-4 + 1e-9  # beyond the band: only the smooth-max error
+
+
+def test_smooth_step_limits_and_derivative():
+    v, wdt = ca.SX.sym("v"), ca.SX.sym("w")
+    f = ca.Function("f", [v, wdt], [smooth_step(v, wdt)])
+    df = ca.Function("df", [v, wdt], [ca.jacobian(smooth_step(v, wdt), v)])
+    assert float(f(-1e-6, 1e-3)) == 0.0 and float(f(1e-3, 1e-3)) == 1.0
+    assert float(f(0.5e-3, 1e-3)) == pytest.approx(0.5)
+    assert float(f(0.0, 0.0)) == 0.0 and float(f(1e-9, 0.0)) == 1.0
+    # continuous derivative: zero at both ends of the band, 1.5 / width in the middle
+    assert float(df(0.0, 1e-3)) == 0.0 and float(df(1e-3, 1e-3)) == 0.0
+    assert float(df(0.5e-3, 1e-3)) == pytest.approx(1.5e3)
+    assert np.isfinite(float(df(0.0, 0.0)))
+
+
 def test_spring_table_matches_linear_and_nonlinear_law():
     k = 3e3
     lin = Tether("t", "a", P_A, None, [0, 0, -30.0], spring_table=([0.0, 1.0], [0.0, k]),
@@ -144,6 +189,13 @@ def test_smooth_max_limits():
         (dict(damping=-1.0), "damping"),
         (dict(slack_smoothing=-1e-3), "slack_smoothing"),
         (dict(natural_length=-2.0), "natural_length"),
+        (dict(stiffness="abc"), "stiffness"),
+        (dict(damping="abc"), "damping"),
+        (dict(natural_length="abc"), "natural_length"),
+        (dict(slack_smoothing="abc"), "slack_smoothing"),
+        (dict(slack_smoothing=None), "slack_smoothing"),
+        (dict(slack="no"), "slack"),
+        (dict(slack=2), "slack"),
     ],
 )
 def test_tether_validation(kw, field):
@@ -193,3 +245,7 @@ def test_pto_force_and_power_sign():
     with pytest.raises(ModelError) as err:
         LinearPTO("pto", "float", damping=-1.0)
     assert err.value.field == "damping"
+    for f in ("damping", "stiffness"):
+        with pytest.raises(ModelError) as err:
+            LinearPTO("pto", "float", **{f: "abc"})
+        assert (err.value.owner, err.value.field) == ("pto", f)

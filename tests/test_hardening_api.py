@@ -208,32 +208,6 @@ SPEC["export_fmu"] = (_export, {
 
 #: (callable, parameter, repr of the bad value) -> why it currently fails (see the report).
 KNOWN: dict[tuple[str, str, str], str] = {
-    ('Body', 'fixed', "'no'"):
-        "bodies.py Body: fixed='no' accepted silently",
-    ('Body', 'fixed', '2'):
-        'bodies.py Body: fixed=2 accepted silently',
-    ('Body', 'active_dofs', '3'):
-        'bodies.py Body: active_dofs=3 bare TypeError: "\'int\' object is not iterable"',
-    ('Body', 'drag_in_still_water', "'no'"):
-        "bodies.py Body: drag_in_still_water='no' accepted silently",
-    ('Body', 'drag_in_still_water', '2'):
-        'bodies.py Body: drag_in_still_water=2 accepted silently',
-    ('Tether', 'stiffness', "'abc'"):
-        'connections.py Tether: stiffness=\'abc\' bare ValueError: "could not convert string to f…',
-    ('Tether', 'damping', "'abc'"):
-        'connections.py Tether: damping=\'abc\' bare ValueError: "could not convert string to flo…',
-    ('Tether', 'natural_length', "'abc'"):
-        'connections.py Tether: natural_length=\'abc\' bare ValueError: "could not convert string…',
-    ('Tether', 'slack', "'no'"):
-        "connections.py Tether: slack='no' accepted silently",
-    ('Tether', 'slack', '2'):
-        'connections.py Tether: slack=2 accepted silently',
-    ('Tether', 'slack_smoothing', "'abc'"):
-        'connections.py Tether: slack_smoothing=\'abc\' bare ValueError: "could not convert strin…',
-    ('LinearPTO', 'damping', "'abc'"):
-        'connections.py LinearPTO: damping=\'abc\' bare ValueError: "could not convert string to…',
-    ('LinearPTO', 'stiffness', "'abc'"):
-        'connections.py LinearPTO: stiffness=\'abc\' bare ValueError: "could not convert string t…',
     ('System', 'hydro', "'file.nc'"):
         "system.py System: hydro='file.nc' accepted silently",
     ('System', 'hydro', '3'):

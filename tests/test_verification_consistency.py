@@ -232,7 +232,8 @@ def test_slack_tether_law_in_forced_motion(smoothing):
                   parameters=params, outputs=["tether.tension", "tether.elongation"])
     tension = ds["tether_tension"].sel(tether="tether").values
     elong = ds["tether_elongation"].sel(tether="tether").values
-    raw = k * elong + b * np.gradient(elong, dt)  # spring + damper on the elongation rate
+    # spring + damper on the elongation rate, the damper acting only while taut (e > 0)
+    raw = k * elong + b * np.gradient(elong, dt) * (elong > 0)
     eps = system.tethers[0].slack_smoothing if smoothing is None else smoothing
     width = k * eps
     assert tension.min() >= 0.0
@@ -240,7 +241,8 @@ def test_slack_tether_law_in_forced_motion(smoothing):
     # accurate in smooth stretches and wrong next to a slack/taut switch (a kink), whose
     # neighbours are dropped
     margin = 20 * width + 1e-2 * two.PLATE_WET_WEIGHT
-    slack, taut = raw < -margin, raw > margin
+    # taut also means beyond the band 0 < e < eps where the damper is ramped in
+    slack, taut = raw < -margin, (raw > margin) & (elong > eps)
     for mask in (slack, taut):
         mask[2:-2] &= mask[:-4] & mask[1:-3] & mask[3:-1] & mask[4:]
     assert slack.mean() > 0.05 and taut.mean() > 0.3  # the run really goes slack and taut
@@ -279,9 +281,6 @@ def test_two_body_reference_run_if_the_buoy_data_exist():
     assert plate - buoy == pytest.approx(-1.0, abs=0.35)
 
 
-@pytest.mark.xfail(strict=True, reason="connections.Tether: the slack limit is applied to "
-                   "k e + b de/dt, so a line shorter than its natural length (e < 0) still pulls "
-                   "through its damper while it re-stretches (see the verification report)")
 def test_a_slack_line_carries_no_force():
     """The issue and the reference manual: a slack line (closer than its natural length)
     exerts no force. Exact law (smoothing 0, rk4): tension = 0 wherever e < -1 mm."""
