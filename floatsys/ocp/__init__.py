@@ -15,7 +15,10 @@ Example
 from __future__ import annotations
 
 from floatsys.errors import OCPError
+from floatsys.ocp.power import damper_power
 from floatsys.ocp.problem import OptimalDamping, ReactiveControl, state_problem
 from floatsys.ocp.solve import solve
 
-__all__ = ["OCPError", "OptimalDamping", "ReactiveControl", "solve", "state_problem"]
+__all__ = [
+    "OCPError", "OptimalDamping", "ReactiveControl", "damper_power", "solve", "state_problem",
+]
