@@ -184,3 +184,17 @@ def test_simulate_reproduces_the_periodic_optimum(sphere) -> None:
     assert _max_rel_diff(sim, res, "velocity") < 1e-6
     power = sim["pto_power"].sel(pto="pto").values[:-1].mean()
     assert power == pytest.approx(float(res["objective"]), rel=1e-6)
+
+
+def test_damper_power_of_a_simulation_is_the_pto_power(sphere) -> None:
+    import floatsys as fs
+    from floatsys.ocp import damper_power
+
+    period = _truth(sphere, 1.25)["period"]
+    system = _system(sphere, period)
+    b = 2.0e5
+    sim = fs.simulate(system, tf=3 * period, dt=period / 40, parameters={"pto.damping": b})
+    p = damper_power(system, sim, "pto", b)
+    # no PTO stiffness: the ODE's absorbed power -F v_rel is exactly b v_rel^2
+    np.testing.assert_allclose(p.values, sim["pto_power"].sel(pto="pto").values,
+                               rtol=1e-12, atol=1e-9 * float(np.abs(p.values).max()))

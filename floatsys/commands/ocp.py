@@ -39,7 +39,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--force-limit", type=float, default=None, help="reactive: |F| <= F_MAX (N)")
     p.add_argument("--stroke-limit", type=float, default=None,
                    help="reactive: |stroke| <= S_MAX (m)")
-    p.add_argument("--transcription", choices=("collocation", "multiple_shooting"),
+    p.add_argument("--transcription",
+                   choices=("collocation", "multiple_shooting", "single_shooting"),
                    default="collocation")
     p.add_argument("--dt", type=float, default=None,
                    help="interval length (s); default: wave period / 20")
