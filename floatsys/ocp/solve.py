@@ -50,6 +50,25 @@ def _ipopt_options(user: Mapping[str, Any] | None) -> dict[str, Any]:
     return {"ipopt": opts, "print_time": False}
 
 
+#: IPOPT statuses that mean "optimal to numerical precision" when the iterate is feasible.
+PRECISION_LIMITED = ("Search_Direction_Becomes_Too_Small",)
+#: Largest scaled constraint violation accepted with a precision-limited status.
+FEASIBILITY_TOL = 1e-6
+
+
+def _converged_to_precision(nlp: NLP, sol: Any, stats: Mapping[str, Any]) -> bool:
+    """IPOPT stops with "search direction too small" when the step falls below machine
+    precision relative to the iterate, typically at a solution of a long single-shooting run
+    with a non-smooth (slack) law. Accept it only when the iterate is feasible."""
+    if stats.get("return_status") not in PRECISION_LIMITED:
+        return False
+    g = np.asarray(sol.value(nlp.opti.g), dtype=float).ravel()
+    lbg = np.asarray(sol.value(nlp.opti.lbg), dtype=float).ravel()
+    ubg = np.asarray(sol.value(nlp.opti.ubg), dtype=float).ravel()
+    violation = np.maximum(lbg - g, g - ubg)
+    return bool(violation.size == 0 or np.nanmax(violation) <= FEASIBILITY_TOL)
+
+
 def _initial_control(st: Statement) -> float:
     """Control guess: the nominal damping clipped to the bounds, or zero force."""
     lo, hi = st.bounds
@@ -250,12 +269,12 @@ def solve(
         sol = nlp.opti.solve()
         success = True
     except RuntimeError as exc:
-        if not allow_failure:
-            stats = nlp.opti.stats()
+        sol = nlp.opti.debug
+        stats = nlp.opti.stats()
+        success = _converged_to_precision(nlp, sol, stats)
+        if not (success or allow_failure):
             raise OCPError(f"solver: IPOPT failed ({stats.get('return_status', exc)}) after "
                            f"{stats.get('iter_count', '?')} iterations") from exc
-        sol = nlp.opti.debug
-        success = False
     t_solved = _time.perf_counter()
     stats = nlp.opti.stats()
     arrays = _solution_arrays(st, nlp, sol)
