@@ -198,3 +198,13 @@ def test_damper_power_of_a_simulation_is_the_pto_power(sphere) -> None:
     # no PTO stiffness: the ODE's absorbed power -F v_rel is exactly b v_rel^2
     np.testing.assert_allclose(p.values, sim["pto_power"].sel(pto="pto").values,
                                rtol=1e-12, atol=1e-9 * float(np.abs(p.values).max()))
+
+
+@pytest.mark.parametrize(("omega", "b_reference"), [(1.0472, 322292.419), (0.7854, 633979.761)])
+def test_optimal_damping_equals_the_oes_task10_pto_damping(sphere, omega, b_reference) -> None:
+    """HydroChrono's OES Task 10 regular-wave cases (shared data README, section 2.3) use the
+    optimal passive damping as PTO damping; off the data grid here, so A, B come from the fit.
+    Tolerance: the issue's 0.5 % (fit error <= 0.14 %, their linear interpolation of A, B)."""
+    period = 2 * np.pi / omega
+    res = solve(OptimalDamping(_system(sphere, period), window=(0.0, period)), dt=period / 20)
+    assert res.attrs["optimal_damping"] == pytest.approx(b_reference, rel=5e-3)
