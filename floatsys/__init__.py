@@ -40,6 +40,8 @@ _EXPORTS: dict[str, str] = {
     "load_model": "floatsys.models_loader",
     "export_fmu": "floatsys.fmu.export",
     "sweep": "floatsys.sweep",
+    "FrequencyDomainModel": "floatsys.frequency_domain",
+    "harmonic_fit": "floatsys.frequency_domain",
     "FloatsysError": "floatsys.errors",
 }
 
