@@ -273,8 +273,11 @@ def solve(
         stats = nlp.opti.stats()
         success = _converged_to_precision(nlp, sol, stats)
         if not (success or allow_failure):
+            hint = ("; a periodic window needs a periodic steady state (a body drifting under "
+                    "a mean drag force has none): try periodic=False (CLI --transient)"
+                    if st.periodic else "")
             raise OCPError(f"solver: IPOPT failed ({stats.get('return_status', exc)}) after "
-                           f"{stats.get('iter_count', '?')} iterations") from exc
+                           f"{stats.get('iter_count', '?')} iterations{hint}") from exc
     t_solved = _time.perf_counter()
     stats = nlp.opti.stats()
     arrays = _solution_arrays(st, nlp, sol)
