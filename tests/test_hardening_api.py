@@ -260,40 +260,6 @@ KNOWN: dict[tuple[str, str, str], str] = {
         "system.py System: name='' accepted silently",
     ('System', 'name', '3'):
         'system.py System: name=3 accepted silently',
-    ('fit_radiation', 'hydro', "'abc'"):
-        'hydro/prony.py fit_radiation: hydro=\'abc\' bare TypeError: "string indices must be inte…',
-    ('fit_radiation', 'hydro', '3'):
-        'hydro/prony.py fit_radiation: hydro=3 bare TypeError: "\'int\' object is not subscriptab…',
-    ('fit_radiation', 'tolerance', "'abc'"):
-        'hydro/prony.py fit_radiation: tolerance=\'abc\' bare TypeError: "\'<\' not supported bet…',
-    ('fit_radiation', 'max_order', '2.5'):
-        'hydro/prony.py fit_radiation: max_order=2.5 bare TypeError: "\'float\' object cannot be…',
-    ('fit_radiation', 'max_order', "'abc'"):
-        'hydro/prony.py fit_radiation: max_order=\'abc\' bare TypeError: "\'<\' not supported bet…',
-    ('fit_radiation', 't_end', 'nan'):
-        "hydro/prony.py fit_radiation: t_end=nan bare ValueError: 'cannot convert float NaN to in…",
-    ('fit_radiation', 't_end', 'inf'):
-        "hydro/prony.py fit_radiation: t_end=inf bare ValueError: 'cannot convert float NaN to in…",
-    ('fit_radiation', 't_end', "'abc'"):
-        'hydro/prony.py fit_radiation: t_end=\'abc\' bare TypeError: "\'<=\' not supported betwee…',
-    ('fit_radiation', 'dt', 'nan'):
-        "hydro/prony.py fit_radiation: dt=nan bare ValueError: 'cannot convert float NaN to integ…",
-    ('fit_radiation', 'dt', 'inf'):
-        "hydro/prony.py fit_radiation: dt=inf HydroDataError does not name dt: 'radiation_irf: t…",
-    ('fit_radiation', 'dt', "'abc'"):
-        'hydro/prony.py fit_radiation: dt=\'abc\' bare TypeError: "\'<=\' not supported between i…',
-    ('fit_radiation', 'skip_threshold', 'nan'):
-        'hydro/prony.py fit_radiation: skip_threshold=nan accepted silently',
-    ('fit_radiation', 'skip_threshold', 'inf'):
-        'hydro/prony.py fit_radiation: skip_threshold=inf accepted silently',
-    ('fit_radiation', 'skip_threshold', '-1.0'):
-        'hydro/prony.py fit_radiation: skip_threshold=-1.0 accepted silently',
-    ('fit_radiation', 'skip_threshold', "'abc'"):
-        'hydro/prony.py fit_radiation: skip_threshold=\'abc\' bare TypeError: "can\'t multiply se…',
-    ('fit_radiation', 'enforce_passivity', "'no'"):
-        "hydro/prony.py fit_radiation: enforce_passivity='no' accepted silently",
-    ('fit_radiation', 'enforce_passivity', '2'):
-        'hydro/prony.py fit_radiation: enforce_passivity=2 accepted silently',
 }
 
 

@@ -13,6 +13,7 @@ from floatsys.errors import FitError
 from floatsys.hydro.prony import (
     FitWarning,
     _clean_poles,
+    band_edge_poles,
     fit_pair,
     fit_radiation,
     matrix_pencil_poles,
@@ -107,6 +108,61 @@ def test_fit_radiation_reproduces_synthetic_data_and_skips_negligible_pairs():
     assert fit.n_states == orders[0, 0] + orders[2, 2] + orders[4, 4] + 2 * orders[0, 4]
 
 
+def test_noise_couplings_are_skipped_and_real_ones_kept():
+    p, r = physical_kernel()
+    p2 = np.array([-0.5 + 0.8j, -0.5 - 0.8j, -1.2])
+    r2 = np.array([4e4 + 2e4j, 4e4 - 2e4j, 0.0])
+    r2[2] = -(2 * (r2[0] / p2[0]).real) * p2[2]  # int K = 0
+    pairs = {
+        (0, 0): (p2, r2),
+        (1, 1): (p2, 0.03 * r2),  # a small but real diagonal (RM3 spar surge: 3 % of float's)
+        (2, 2): (p, r),
+        (0, 4): (p2, 0.3 * r2),  # real coupling, 30 % of the diagonals
+        (4, 4): (p2, r2),
+        (0, 2): (p, 0.02 * r),  # BEM-noise-level coupling, 2 %
+    }
+    hydro = synthetic_hydro(np.linspace(0.02, 30, 1500), pairs)
+    rep = fit_radiation(hydro, tolerance=1e-4).report
+
+    def skipped(a: str, b: str) -> bool:
+        return bool(rep["skipped"].sel(influenced_dof=f"b.{a}", radiating_dof=f"b.{b}"))
+
+    assert skipped("surge", "heave") and not skipped("surge", "pitch")
+    assert not skipped("sway", "sway")
+    ratio = float(rep["coupling_ratio"].sel(influenced_dof="b.surge", radiating_dof="b.heave"))
+    t = np.linspace(0, 20, 4001)
+    k11, k33 = np.abs(exact_k(p2, r2, t)).max(), np.abs(exact_k(p, r, t)).max()
+    # peak |K_13| / sqrt(peak K_11 peak K_33), up to the sampling of the fit grid
+    assert ratio == pytest.approx(0.02 * k33 / np.sqrt(k11 * k33), rel=0.05)
+    assert "b.surge/b.heave (coupling" in rep.attrs["skipped_pairs"]
+    # a lower threshold fits the small coupling too
+    low = fit_radiation(hydro, tolerance=1e-4, skip_threshold=1e-3).report
+    assert not bool(low["skipped"].sel(influenced_dof="b.surge", radiating_dof="b.heave"))
+
+
+def test_band_edge_poles_mask():
+    w_max = 10.0
+    p = np.array([-0.3 + 9.5j, -0.3 + 12.0j, -5.0 + 9.5j, -0.3 + 8.5j, -0.5 + 0.0j])
+    # narrow resonances in or above the top 10 % of the band; broad or lower ones are kept
+    np.testing.assert_array_equal(band_edge_poles(p, w_max), [True, True, False, False, False])
+    np.testing.assert_array_equal(band_edge_poles(np.conj(p), w_max),
+                                  band_edge_poles(p, w_max))
+
+
+def test_truncated_data_leave_no_ringing_poles():
+    """Data cut at 2.5 rad/s, where B is still large (tail='none'): the hard end rings in K(t)
+    and the pencil offers narrow poles at w_max; the fit drops them and still meets 1e-3."""
+    p, r = physical_kernel()
+    hydro = synthetic_hydro(np.linspace(0.02, 2.5, 150), {(2, 2): (p, r)})
+    fit = fit_radiation(hydro, dofs=["b.heave"], tail="none")
+    rep = fit.report
+    assert int(rep["edge_poles"][0, 0]) > 0
+    assert not np.any(band_edge_poles(fit.eigenvalues(), 2.5))
+    assert bool(rep["converged"][0, 0]) and fit.is_passive
+    lam = fit.eigenvalues()
+    assert (-lam.real / np.abs(lam)).min() > 0.1
+
+
 def test_joint_refit_matches_time_and_frequency_data():
     hydro = synthetic_hydro(np.linspace(0.02, 30, 1500), {(2, 2): physical_kernel()})
     fit = fit_radiation(hydro, tolerance=1e-6, refit="joint")
@@ -126,6 +182,17 @@ def test_bad_arguments_are_errors():
         fit_radiation(hydro, tolerance=0)
     with pytest.raises(FitError, match="method"):
         fit_radiation(hydro, method="prony")
+    bad = [("hydro", {"hydro": "abc"}), ("max_order", {"max_order": 2.5}),
+           ("tolerance", {"tolerance": "abc"}), ("tolerance", {"tolerance": np.nan}),
+           ("t_end", {"t_end": np.nan}), ("t_end", {"t_end": np.inf}),
+           ("t_end", {"t_end": "abc"}), ("dt", {"dt": np.inf}), ("dt", {"dt": -1.0}),
+           ("skip_threshold", {"skip_threshold": np.nan}),
+           ("skip_threshold", {"skip_threshold": -1.0}),
+           ("enforce_passivity", {"enforce_passivity": "no"}), ("dofs", {"dofs": "b.heave"})]
+    for field, kwargs in bad:
+        args = {"hydro": hydro, **kwargs}
+        with pytest.raises(FitError, match=field):
+            fit_radiation(args.pop("hydro"), **args)
 
 
 def test_tolerance_not_met_warns():

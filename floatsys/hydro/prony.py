@@ -44,8 +44,19 @@ from floatsys.hydro.statespace import (
 DECAY_FRACTION = 1e-3
 #: A pair's block of Re H may dip this far below zero (relative) and count as passive.
 PAIR_PASSIVITY_TOL = 1e-9
+#: Diagonal pairs below this fraction of the largest diagonal of the same kind (translation,
+#: rotation) are not fitted (unless skip_threshold is lower).
+DIAGONAL_SKIP = 1e-3
 #: Upper bound of the number of samples of one pair's K(t).
 MAX_SAMPLES = 400
+#: Width of the top of the data band, relative to w_max, whose narrow resonances are
+#: truncation ringing (see :func:`band_edge_poles`); the IRF taper acts on the same width.
+EDGE_FRACTION = 0.1
+#: Half-width (|Re p|, relative to w_max) below which a resonance there counts as ringing:
+#: damping ratio below ~0.2. A hard truncation's ringing decays as 1/t, not exponentially,
+#: and the pencil renders it with poles of damping ratio 0.1-0.2 (the example buoy's data,
+#: truncated at 12 rad/s: -1.65 + 11.5j).
+EDGE_WIDTH = 0.2
 
 
 class FitWarning(UserWarning):
@@ -65,6 +76,7 @@ class PairFit:
     converged: bool
     reflected: int
     n_samples: int = 0
+    edge_poles: int = 0
 
 
 def matrix_pencil_poles(
@@ -123,6 +135,29 @@ def _clean_poles(p: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
     upper = p[p.imag > 1e-9 * scale]
     out = np.concatenate([real.astype(complex), upper, np.conj(upper)])
     return out, reflected
+
+
+def band_edge_poles(poles: np.ndarray, w_max: float) -> np.ndarray:
+    """Mask of the poles that model the end of the data band rather than the body.
+
+    A pole ``p = -a + i b`` puts a resonance of half-width ``a`` at ``w = b`` into H(iw).
+    When its centre lies in the top :data:`EDGE_FRACTION` of the data band or above
+    (``b > (1 - EDGE_FRACTION) w_max``) and it is narrow (``a < EDGE_WIDTH w_max``), it fits
+    the ringing that the end of the data (or its taper) leaves in K(t), not a feature of
+    B(w) that the data resolve: such poles are lightly damped, force small steps on
+    adaptive solvers, and are removed before the residues are fitted. Broad poles near
+    ``w_max`` (which shape the high-frequency tail) are kept.
+
+    Parameters
+    ----------
+    poles
+        Complex poles (1/s).
+    w_max
+        Highest data frequency (rad/s).
+    """
+    p = np.asarray(poles, dtype=complex)
+    return ((np.abs(p.imag) > (1.0 - EDGE_FRACTION) * w_max)
+            & (np.abs(p.real) < EDGE_WIDTH * w_max))
 
 
 def _basis(poles: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -211,6 +246,7 @@ def fit_pair(
     max_order: int,
     refit: str = "time",
     zero_dc: bool = True,
+    w_max: float | None = None,
 ) -> PairFit:
     """Fit one impulse response K(t) (samples k at t = n dt) with increasing order.
 
@@ -232,6 +268,9 @@ def fit_pair(
     zero_dc
         Constrain the residues so that ``int_0^inf K dt = B(0) = 0`` exactly (see
         :func:`_physical_constraints`).
+    w_max
+        Highest frequency of the data (rad/s): poles of :func:`band_edge_poles` are not
+        used. None keeps every stable pole.
     """
     t = dt * np.arange(k.size)
     _, v = _pencil_svd(k, None)
@@ -254,28 +293,34 @@ def fit_pair(
         return (_lstsq_equality(lhs, rhs, _physical_constraints(poles)) if zero_dc
                 else np.linalg.lstsq(lhs, rhs, rcond=None)[0])
 
-    def candidate(poles: np.ndarray, reflected: int) -> PairFit:
+    def candidate(poles: np.ndarray, reflected: int, n_edge: int) -> PairFit:
         coef = solve(poles)
         h_fit = _basis_freq(poles, omega) @ coef
         r2_k = _r2(k, _basis(poles, t) @ coef)
         ps, rs = _residues(poles, coef)
         return PairFit(ps, rs, int(ps.size), r2_k, _r2(b_data, h_fit.real),
                        _r2(a_data, h_fit.imag / omega), (1 - r2_k) <= tolerance, reflected,
-                       k.size)
+                       k.size, n_edge)
+
+    def pencil_poles(n: int) -> tuple[np.ndarray, int, int]:
+        poles, reflected = _clean_poles(_poles_from_v(v, dt, n), dt)
+        edge = (band_edge_poles(poles, w_max) if w_max is not None
+                else np.zeros(poles.size, dtype=bool))
+        return poles[~edge], reflected, int(edge.sum())
 
     n_max = v.shape[1] - 1
     for order in range(1, min(max_order, n_max) + 1):
-        poles, reflected = _clean_poles(_poles_from_v(v, dt, order), dt)
-        cands = [candidate(poles, reflected)] if poles.size else []
+        poles, reflected, n_edge = pencil_poles(order)
+        cands = [candidate(poles, reflected, n_edge)] if poles.size else []
         if 2 * order <= n_max:
             # over-fit with twice the order, keep the poles that carry most of the energy
             # (|r|^2 / 2|Re p|, the L2 norm of each mode): better for kernels with long ringing
             # (multi-column semis) than the first `order` singular directions alone
-            wide, refl_wide = _clean_poles(_poles_from_v(v, dt, 2 * order), dt)
+            wide, refl_wide, edge_wide = pencil_poles(2 * order)
             if wide.size:
                 chosen = _most_energetic(wide, solve(wide), order)
                 if chosen.size:
-                    cands.append(candidate(chosen, refl_wide))
+                    cands.append(candidate(chosen, refl_wide, edge_wide))
         if not cands:
             continue
         cand = max(cands, key=lambda c: c.r2_k)
@@ -319,7 +364,7 @@ def fit_radiation(
     t_end: float | None = None,
     dt: float | None = None,
     method: str = "matrix_pencil",
-    skip_threshold: float = 1e-3,
+    skip_threshold: float = 5e-2,
     enforce_passivity: bool = True,
     refit: str = "time",
     tail: str = "auto",
@@ -367,15 +412,40 @@ def fit_radiation(
         ``dt`` (s), ``damping_asymmetry_max``, ``irf_report`` (what was done to the data).
     """
     start_clock = time.perf_counter()
+    if not isinstance(hydro, xr.Dataset) or any(
+            v not in hydro for v in ("radiation_damping", "added_mass", "added_mass_inf")):
+        raise FitError(f"fit_radiation: hydro={_short(hydro)} is not HydroData (an xarray "
+                       "Dataset with radiation_damping, added_mass, added_mass_inf)")
     if method != "matrix_pencil":
         raise FitError(f"fit_radiation: method={method!r}; only 'matrix_pencil' is implemented")
     if refit not in ("time", "joint"):
         raise FitError(f"fit_radiation: refit={refit!r}; expected 'time' or 'joint'")
+    tolerance = _real("tolerance", tolerance)
     if not (0 < tolerance < 1):
         raise FitError(f"fit_radiation: tolerance={tolerance!r} must be in (0, 1) (it is 1 - R²)")
+    if isinstance(max_order, bool) or not isinstance(max_order, (int, np.integer)):
+        raise FitError(f"fit_radiation: max_order={_short(max_order)} must be an integer >= 1")
     if max_order < 1:
         raise FitError(f"fit_radiation: max_order={max_order!r} must be >= 1")
+    skip_threshold = _real("skip_threshold", skip_threshold)
+    if not (0 <= skip_threshold < 1):
+        raise FitError(f"fit_radiation: skip_threshold={skip_threshold!r} must be in [0, 1) "
+                       "(a fraction of the diagonal kernels' peaks)")
+    if not isinstance(enforce_passivity, (bool, np.bool_)):
+        raise FitError(f"fit_radiation: enforce_passivity={_short(enforce_passivity)} must be "
+                       "True or False")
+    for name, value in (("t_end", t_end), ("dt", dt)):
+        if value is not None:
+            v = _real(name, value)
+            if not (np.isfinite(v) and v > 0):
+                raise FitError(f"fit_radiation: {name}={value!r} must be a positive finite "
+                               "time (s)")
+    t_end = None if t_end is None else float(t_end)
+    dt = None if dt is None else float(dt)
     all_dofs = [str(d) for d in hydro["influenced_dof"].values]
+    if isinstance(dofs, str):
+        raise FitError(f"fit_radiation: dofs={dofs!r} must be a sequence of DOF labels, "
+                       f"not a string; the data have {all_dofs}")
     dofs = list(all_dofs if dofs is None else dofs)
     if not dofs:
         raise FitError("fit_radiation: dofs is empty; name at least one DOF label")
@@ -387,8 +457,6 @@ def fit_radiation(
     w_max = float(w[-1])
     dw = float(np.median(np.diff(w))) if w.size > 1 else w_max
     t_cap = np.pi / dw
-    if t_end is not None and t_end <= 0:
-        raise FitError(f"fit_radiation: t_end={t_end!r} must be positive (s)")
     t_long_end = t_cap if t_end is None else t_end
     if dt is None:
         dt = max(np.pi / (4.0 * w_max), t_long_end / MAX_SAMPLES)
@@ -396,8 +464,6 @@ def fit_radiation(
             # keep the sampling Nyquist frequency above 2 w_max: shorten the window instead
             dt = np.pi / (2.0 * w_max)
             t_long_end = MAX_SAMPLES * dt
-    elif dt <= 0:
-        raise FitError(f"fit_radiation: dt={dt!r} must be positive (s)")
     t_long = dt * np.arange(int(np.floor(t_long_end / dt)) + 1)
     irf = radiation_irf(sub, t_long, tail=tail)
     k_all = irf.values
@@ -420,15 +486,22 @@ def fit_radiation(
     fits: dict[tuple[int, int], PairFit] = {}
     windows: dict[tuple[int, int], int] = {}
     skipped = np.ones((nd, nd), dtype=bool)
+    ratio = coupling_ratio(peak, kinds)
+    diag_threshold = min(skip_threshold, DIAGONAL_SKIP)
+    skip_notes: list[str] = []
     # diagonal pairs first: an off-diagonal pair is negligible when one of its diagonals is
     order = [(i, i) for i in range(nd)] + [(i, j) for i in range(nd) for j in range(i + 1, nd)]
     for i, j in order:
         if i == j:
-            negligible = diag[i] == 0 or diag[i] <= skip_threshold * kind_max[kinds[i]]
+            negligible = diag[i] == 0 or diag[i] <= diag_threshold * kind_max[kinds[i]]
+            why = f"{ratio[i, i]:.2g} of the largest {kinds[i]} diagonal <= {diag_threshold:g}"
+        elif skipped[i, i] or skipped[j, j]:
+            negligible, why = True, "a diagonal is negligible"
         else:
-            negligible = (peak[i, j] == 0 or skipped[i, i] or skipped[j, j]
-                          or peak[i, j] < skip_threshold * np.sqrt(diag[i] * diag[j]))
+            negligible = peak[i, j] == 0 or ratio[i, j] < skip_threshold
+            why = f"coupling {ratio[i, j]:.2g} < {skip_threshold:g}"
         if negligible:
+            skip_notes.append(f"{dofs[i]}/{dofs[j]} ({why})")
             continue
         kij = k_all[:, i, j]
         n_use = kij.size
@@ -439,7 +512,7 @@ def fit_radiation(
         windows[(i, j)] = n_use
         fits[(i, j)] = fit_pair(
             kij[:n_use], dt, w, b_all[:, i, j], a_all[:, i, j],
-            tolerance=tolerance, max_order=max_order, refit=refit,
+            tolerance=tolerance, max_order=max_order, refit=refit, w_max=w_max,
         )
         skipped[i, j] = skipped[j, i] = False
     model = assemble(dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
@@ -459,7 +532,7 @@ def fit_radiation(
             for i, j in lost:
                 fits[(i, j)] = fit_pair(
                     k_all[:windows[(i, j)], i, j], dt, w, b_all[:, i, j], a_all[:, i, j],
-                    tolerance=tolerance / 10, max_order=max_order, refit=refit,
+                    tolerance=tolerance / 10, max_order=max_order, refit=refit, w_max=w_max,
                 )
             model = assemble(dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
             more = 0
@@ -478,6 +551,15 @@ def fit_radiation(
             stacklevel=2,
         )
     report = _report(dofs, fits, skipped, model, tolerance, iterations, irf)
+    report["coupling_ratio"] = (("influenced_dof", "radiating_dof"), ratio, {
+        "long_name": "peak |K_ij| / sqrt(peak |K_ii| peak |K_jj|) (diagonal: peak |K_ii| / "
+                     "largest peak of the same kind)"})
+    report["edge_poles"] = (("influenced_dof", "radiating_dof"), np.array(
+        [[fits[(min(a, b), max(a, b))].edge_poles if (min(a, b), max(a, b)) in fits else 0
+          for b in range(nd)] for a in range(nd)]),
+        {"long_name": "band-edge poles dropped (truncation ringing near w_max)"})
+    report.attrs["skip_threshold"] = skip_threshold
+    report.attrs["skipped_pairs"] = "; ".join(skip_notes)
     report["t_fit"] = (("influenced_dof", "radiating_dof"),
                        np.array([[fits[(min(a, b), max(a, b))].n_samples * dt
                                   if (min(a, b), max(a, b)) in fits else 0.0
@@ -487,6 +569,48 @@ def fit_radiation(
     report.attrs["damping_asymmetry_max"] = asymmetry
     report.attrs["fit_time"] = time.perf_counter() - start_clock
     return model.with_report(report)
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _real(name: str, value: object) -> float:
+    """A real number argument of fit_radiation (FitError naming it otherwise; NaN is kept
+    for the range checks, which then fail)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise FitError(f"fit_radiation: {name}={_short(value)} must be a real number")
+    out = float(value)
+    if np.isnan(out):
+        raise FitError(f"fit_radiation: {name}=nan is not a number")
+    return out
+
+
+def coupling_ratio(peak: np.ndarray, kinds: Sequence[str]) -> np.ndarray:
+    """Relative size of each pair's kernel, the quantity the skip rule compares.
+
+    Parameters
+    ----------
+    peak
+        ``max_t |K_ij(t)|`` per pair (ndof x ndof).
+    kinds
+        ``"translation"`` or ``"rotation"`` per DOF.
+
+    Returns
+    -------
+    numpy.ndarray
+        Off-diagonal: ``peak_ij / sqrt(peak_ii peak_jj)`` (the correlation-like size of the
+        coupling; 0 where a diagonal is 0); diagonal: ``peak_ii`` over the largest diagonal
+        peak of the same kind.
+    """
+    d = np.diag(peak).astype(float)
+    scale = np.sqrt(np.outer(d, d))
+    out = np.where(scale > 0, peak / np.where(scale > 0, scale, 1.0), 0.0)
+    for i, kind in enumerate(kinds):
+        top = max(d[k] for k in range(d.size) if kinds[k] == kind)
+        out[i, i] = d[i] / top if top > 0 else 0.0
+    return out
 
 
 def _pair_passivity(model: RadiationFit, pairs: list[tuple[int, int]]) -> np.ndarray:
