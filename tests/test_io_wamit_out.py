@@ -355,3 +355,44 @@ def test_haskind_only_file_uses_haskind(tmp_path, sphere):
     assert "haskind_excitation_force" not in ds
     np.testing.assert_array_equal(ds["excitation_force"].values,
                                   sphere["haskind_excitation_force"].values)
+
+
+def test_cut_inside_a_skipped_block_is_truncation(tmp_path):
+    """test01 lists 3 periods in its POTEN table; a cut inside period 1's drift forces (a block
+    the reader skips) leaves 1 complete period and must not read as a 1-period file."""
+    data = shared_file(TEST01_OUT).read_bytes()
+    lines = data.decode("latin-1").split("\n")
+    second = _line_of(lines, "Wave period", 1)
+    drift = _line_of(lines, "DRIFT FORCES (Pressure Integration)", 0)
+    assert drift < second
+    for cut in (lines[: drift + 4], lines[:second], data[: len(data) // 2]):
+        p = _write(tmp_path, cut)
+        with pytest.raises(HydroFileError, match="truncated") as err:
+            read_wamit_out(p, rho=1000.0, require_limits=False, **UNVALIDATED)
+        text = p.read_bytes().decode("latin-1").split("\n")
+        last = max(k for k, ln in enumerate(text) if ln.strip()) + 1  # where the file ends
+        assert (err.value.file, err.value.line, err.value.field) == (str(p), last,
+                                                                     "Wave period")
+        assert "2.0064" in str(err.value)  # the first period that is missing
+
+
+def test_period_table_matches_the_blocks_of_every_shipped_out(sphere):
+    """The rule behind the truncation check: -1 (infinite), 0 (zero) and each finite period
+    of the POTEN table have one 'Wave period' block."""
+    from floatsys.io.wamit_out import parse_out
+
+    for rel in (OES_SPHERE_OUT, RM3_OUT, TEST01_OUT, HEMISPHERE_OUT):
+        co, header = parse_out(shared_file(rel))
+        announced = np.array(header.announced_periods)
+        n_limits = (co.abar_inf is not None) + (co.abar_zero is not None)
+        assert announced.size == co.period.size + n_limits
+        np.testing.assert_allclose(np.sort(announced[announced > 0]), np.sort(co.period),
+                                   atol=6e-5)
+
+
+def test_file_without_period_table_is_not_checked_against_it(tmp_path):
+    lines = shared_file(TEST01_OUT).read_text().split("\n")
+    k = _line_of(lines, "Period       Time")
+    p = _write(tmp_path, lines[:k] + lines[k + 4:])
+    ds = read_wamit_out(p, rho=1000.0, require_limits=False, **UNVALIDATED)
+    assert ds.sizes["omega"] == 3

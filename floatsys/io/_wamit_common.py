@@ -129,6 +129,8 @@ def first_duplicate(keys: np.ndarray) -> int | None:
 
 def incomplete_groups(presence: np.ndarray) -> np.ndarray:
     """Groups (first axis) that lack an entry that some other group has."""
+    if presence.shape[0] == 0 or presence.size == 0:
+        return np.empty(0, dtype=int)
     union = presence.any(axis=0)
     return np.flatnonzero((union & ~presence).reshape(presence.shape[0], -1).any(axis=1))
 
@@ -206,6 +208,9 @@ class OutHeader:
     hydrostatics: list[list[float]] = field(default_factory=list)  # 8 printed Cbar values
     body_lines: list[int] = field(default_factory=list)  # line of each body's XBODY
     header_end: int = 0  # 0-based index of the first line after the header
+    # periods (s) of the POTEN run table, -1 = infinite and 0 = zero period; None: no table
+    announced_periods: list[float] | None = None
+    announced_line: int | None = None  # 1-based line of that table's title
 
     @property
     def n_body(self) -> int:

@@ -6,6 +6,12 @@ the "Hydrostatic and gravitational restoring" block), then per period the added-
 damping table and the excitation tables (DIFFRACTION, and HASKIND when printed), for every
 wave heading. RAOs, drift forces and field pressures/velocities are skipped.
 
+Truncation: the POTEN table at the top ("Period  Time  RAD  DIFF") lists every period of the
+run (-1 for the infinite period, 0 for the zero period). A file with fewer "Wave period"
+blocks than that table lists is truncated (a cut inside a skipped block, e.g. the drift forces,
+leaves no other trace) and is an error; a cut inside a block that is read is caught by that
+block's completeness checks.
+
 "Wave period = infinite" is the zero-frequency limit (``added_mass_zero``), "Wave period =
 zero" the infinite-frequency limit (``added_mass_inf``). The excitation used is the diffraction
 one when printed (Haskind otherwise); when both are printed the Haskind one is kept as the
@@ -89,11 +95,22 @@ def parse_out_header(lines: list[str], file: Path) -> OutHeader:
     """
     h = OutHeader(file=file)
     multi: list[str] | None = None  # names listed under "Input from Geometric Data Files:"
+    in_table = False  # inside the POTEN "Period  Time  RAD  DIFF" table
     for idx, raw in enumerate(lines):
         s = raw.strip()
+        if in_table:
+            toks = s.split()
+            try:
+                h.announced_periods.append(float(toks[0]))  # type: ignore[union-attr]
+                continue
+            except (IndexError, ValueError):
+                in_table = False
         if not s:
             continue
         line = idx + 1
+        if s.startswith("Period") and "Time" in s and "RAD" in s and h.announced_periods is None:
+            h.announced_periods, h.announced_line, in_table = [], line, True
+            continue
         if s.startswith("Wave period"):
             h.header_end = idx
             return h
@@ -240,6 +257,35 @@ def _period_lines(t: _Tables, rows_p: np.ndarray, lines_of_rows: np.ndarray) -> 
     return last
 
 
+def _last_text_line(lines: list[str]) -> int:
+    """1-based number of the last non-blank line (1 for an all-blank file)."""
+    n = len(lines)
+    while n > 1 and not lines[n - 1].strip():
+        n -= 1
+    return max(n, 1)
+
+
+def _check_announced_periods(header: OutHeader, t: _Tables, file: Path, last_line: int) -> None:
+    """Raise if the file has fewer period blocks than its POTEN table lists (truncation).
+
+    The error names the last non-blank line: where the file ends.
+    """
+    announced = header.announced_periods
+    if not announced:
+        return
+    found = len(t.period) + len(t.lim_line)
+    if found >= len(announced):
+        return
+    # the table prints 4 decimals: match the blocks' periods to that resolution
+    have = np.array(t.period)
+    missing = [p for p in announced if p > 0 and not np.any(np.abs(have - p) <= 6e-5 + 1e-6 * p)]
+    which = f"; the first missing is {missing[0]:g} s" if missing else ""
+    raise HydroFileError(
+        f"the period table at line {header.announced_line} lists {len(announced)} wave periods "
+        f"but only {found} 'Wave period' block(s) follow{which}: the file is truncated",
+        file=file, line=last_line, field="Wave period")
+
+
 def parse_out(path: Path) -> tuple[WamitCoefficients, OutHeader]:
     """Parse a ``.out`` into nondimensional coefficients and its header."""
     lines = read_lines(path)
@@ -311,6 +357,8 @@ def parse_out(path: Path) -> tuple[WamitCoefficients, OutHeader]:
                 a[li[sel], lj[sel]] = lim[sel, 2]
                 limits[kk] = a
 
+    # after the radiation checks, which name the damaged line of a cut inside a table
+    _check_announced_periods(header, t, path, _last_text_line(lines))
     if "diffraction" in t.exc:
         kind_name = "diffraction"
     elif "haskind" in t.exc:
