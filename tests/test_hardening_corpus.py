@@ -440,13 +440,6 @@ CASES = [
 ]
 #: Cases that currently fail the contract in a reader this file does not own (see the report).
 KNOWN: dict[str, str] = {
-    "out-truncated-half": "io/wamit_out.py: a .out cut inside a block the reader skips (the "
-    "drift forces of period 1 of 3) reads 1 period without error or warning",
-    "num-hst-half": "io/wamit_numeric.py: a .hst cut at a row boundary reads the missing "
-    "stiffness entries as 0 without error or warning",
-    "num-only-zero-frequency-row": "io/_wamit_common.py incomplete_groups (from "
-    "wamit_numeric.parse_radiation): a .1 with no finite period raises a bare ValueError "
-    "(reshape of an empty array)",
     "nc-rho-text": "io/capytaine.py: a non-numeric rho raises a bare ValueError (float())",
     "h5-rho-text": "io/bemio.py: a non-numeric rho raises a bare ValueError (float())",
 }

@@ -323,3 +323,59 @@ def test_missing_companion_file(hemi, suffix):
     assert err.value.file == str(hemi.with_suffix(suffix))
     with pytest.raises(MissingHydroFileError):
         read_hydro(hemi.with_suffix(other), rho=1000.0, g=9.81)
+
+
+def test_full_hst_cut_at_a_row_boundary_is_truncation(hemi):
+    """WAMIT writes all 36 pairs of a body's .hst, zeros included: losing whole rows at the end
+    leaves no damaged line, and the lost stiffness must not read as zero."""
+    p = hemi.with_suffix(".hst")
+    lines = [ln for ln in _lines(p) if ln.strip()]
+    assert len(lines) == 37  # header + 6 x 6 pairs
+    for keep in (19, 36):  # rows I = 1..3 only; all but (6,6)
+        p.write_text("\n".join(lines[:keep]) + "\n")
+        with pytest.raises(HydroFileError, match="truncated") as err:
+            _read(hemi)
+        assert (err.value.file, err.value.line, err.value.field) == (str(p), keep, "I")
+
+
+def test_sparse_hst_keeps_unlisted_pairs_zero(hemi):
+    """A .hst listing only its non-zero pairs (no complete row) is valid and reads the same."""
+    ref = _read(hemi)
+    p = hemi.with_suffix(".hst")
+    lines = [ln for ln in _lines(p) if ln.strip()]
+    p.write_text("\n".join([lines[0], *(ln for ln in lines[1:] if float(ln.split()[2]) != 0)]))
+    ds = _read(hemi)
+    np.testing.assert_array_equal(ds["hydrostatic_stiffness"].values,
+                                  ref["hydrostatic_stiffness"].values)
+    assert np.count_nonzero(ref["hydrostatic_stiffness"].values) > 0
+
+
+def test_full_hst_of_fewer_bodies_than_the_radiation_file(hemi):
+    from floatsys.io.wamit_numeric import parse_hydrostatics
+
+    p = hemi.with_suffix(".hst")
+    assert parse_hydrostatics(p, 6).shape == (6, 6)
+    with pytest.raises(HydroFileError, match="1 body") as err:
+        parse_hydrostatics(p, 12)
+    assert err.value.file == str(p) and err.value.field == "I"
+
+
+def test_radiation_file_with_only_a_limit_row(hemi):
+    """Found by fuzzing: no finite period used to raise a bare ValueError (empty reshape)."""
+    p = hemi.with_suffix(".1")
+    p.write_text("  -1.000000E+00     1     1   1.000000E+00\n")
+    with pytest.raises(HydroFileError, match="no finite period") as err:
+        _read(hemi)
+    assert (err.value.file, err.value.line, err.value.field) == (str(p), 1, "PER")
+    with pytest.raises(HydroFileError, match="no finite period"):
+        parse_radiation(p)
+
+
+def test_incomplete_groups_of_no_groups_is_empty():
+    from floatsys.io._wamit_common import incomplete_groups
+
+    assert incomplete_groups(np.zeros((0, 6, 6), dtype=bool)).size == 0
+    assert incomplete_groups(np.ones((3, 0), dtype=bool)).size == 0
+    presence = np.ones((3, 2, 2), dtype=bool)
+    presence[1, 0, 1] = False
+    assert incomplete_groups(presence).tolist() == [1]

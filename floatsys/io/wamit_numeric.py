@@ -14,8 +14,15 @@ Row layouts (WAMIT manual ch. 4), values nondimensional:
     ``I J Cbar``.
 
 Every file may start with one text header line; LF, CRLF or both are accepted; pairs or DOFs
-not listed are zero. PER > 0 is the period in seconds. Limit rows (PER <= 0) in excitation
-files are ignored. The number of bodies is ceil(max DOF index / 6).
+not listed are zero. Exception, the ``.hst`` as WAMIT writes it lists every pair
+``I, J = 1..6N``, zeros included: a ``.hst`` with one complete row (all ``J = 1..6 ceil(max
+index / 6)`` for some ``I``) is taken to be such a full listing and must then hold every pair,
+for as many bodies as the ``.1`` file; a missing pair is a truncated file (the error), not a
+zero. A sparse ``.hst`` (no complete row: only the non-zero pairs, as hand- or tool-made files
+list them) keeps the zero default.
+
+PER > 0 is the period in seconds. Limit rows (PER <= 0) in excitation files are ignored. The
+number of bodies is ceil(max DOF index / 6).
 
 Mapping: ``.3`` (the whole diffraction-problem force) -> ``excitation_force``; ``.3fk`` ->
 ``froude_krylov_force``; ``.3sc`` (scattering) -> ``diffraction_force``, as in Capytaine where
@@ -164,6 +171,9 @@ def parse_radiation(path: Path, n: int | None = None) -> Radiation:
     a[pidx, i, j] = v[:, 3]
     b[pidx, i, j] = v[:, 4]
     seen[pidx[finite], i[finite], j[finite]] = True
+    if nw == 0:
+        raise HydroFileError("no finite period (only PER = -1 / 0 rows)", file=path,
+                             line=int(lines[-1]), field="PER")
     bad = incomplete_groups(seen)
     if bad.size:
         k = int(bad[0])
@@ -172,9 +182,6 @@ def parse_radiation(path: Path, n: int | None = None) -> Radiation:
             f"period {periods[k]:g} s lists {int(seen[k].sum())} of the "
             f"{int(seen.any(0).sum())} (I,J) pairs other periods list: the file is truncated "
             "or corrupted", file=path, line=last, field="I")
-    if nw == 0:
-        raise HydroFileError("no finite period (only PER = -1 / 0 rows)", file=path,
-                             line=int(lines[-1]), field="PER")
     return Radiation(
         period=periods,
         abar=a[:nw],
@@ -269,7 +276,34 @@ def parse_hydrostatics(path: Path, n: int) -> np.ndarray:
                              line=int(lines[d]), field="I")
     c = np.zeros((n, n))
     c[i, j] = v[:, 2]
+    _check_full_listing(i, j, lines, n, path)
     return c
+
+
+def _check_full_listing(i: np.ndarray, j: np.ndarray, lines: np.ndarray, n: int,
+                        path: Path) -> None:
+    """A ``.hst`` listing some complete row (WAMIT's full 6N x 6N form) must list every pair.
+
+    A full listing cut at a row boundary has no damaged line, and its missing pairs would read
+    as zeros; sparse files (no complete row) are not affected.
+    """
+    m = 6 * int(np.ceil((max(i.max(), j.max()) + 1) / 6))
+    present = np.zeros((m, m), dtype=bool)
+    present[i, j] = True
+    if not present.all(axis=1).any():
+        return  # sparse listing: pairs not listed are zero
+    last = int(lines.max())
+    if not present.all():
+        mi, mj = np.argwhere(~present)[0]
+        raise HydroFileError(
+            f"the file lists complete rows (every J = 1..{m}) as WAMIT writes a .hst, but "
+            f"{int((~present).sum())} of the {m * m} pairs are missing, the first "
+            f"I={mi + 1}, J={mj + 1}: the file is truncated", file=path, line=last, field="I")
+    if m < n:
+        raise HydroFileError(
+            f"the file lists the full restoring matrix of {m // 6} body(ies) (DOFs 1..{m}) but "
+            f"the radiation file has {n // 6}: the file is truncated or belongs to another run",
+            file=path, line=last, field="I")
 
 
 def _sibling_out(stem: Path) -> Path | None:
