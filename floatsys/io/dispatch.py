@@ -34,7 +34,8 @@ def read_hydro(
         Gravity (m/s^2). Overrides the file's value.
     **options
         Passed to the reader, e.g. ``require_limits=False`` for a WAMIT file without the
-        infinite-frequency limit, ``validate=False``.
+        infinite-frequency limit, ``added_mass_inf="highest"`` for a Capytaine ``.nc`` without an
+        w = inf row, ``validate=False``.
 
     Returns
     -------
