@@ -103,7 +103,11 @@ def _open(p: Path) -> xr.Dataset:
 def _scalar(ds: xr.Dataset, name: str, p: Path) -> float | None:
     if name not in ds.variables:
         return None
-    v = np.asarray(ds[name].values, dtype=float).ravel()
+    raw = ds[name].values
+    try:
+        v = np.asarray(raw, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise HydroFileError(f"{raw!r} is not a number", file=p, field=name) from None
     if v.size != 1:
         raise HydroFileError(f"holds {v.size} values ({v}); select one before reading",
                              file=p, field=name)
