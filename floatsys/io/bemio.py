@@ -91,7 +91,11 @@ def _get(f: Any, name: str, p: Path) -> np.ndarray:
 def _scalar(f: Any, name: str, p: Path) -> float | None:
     if name not in f:
         return None
-    v = _get(f, name, p).astype(float).ravel()
+    raw = _get(f, name, p)
+    try:
+        v = raw.astype(float).ravel()
+    except (TypeError, ValueError):
+        raise HydroFileError(f"{raw!r} is not a number", file=p, field=name) from None
     if v.size != 1:
         raise HydroFileError(f"expected one value, found {v.size}", file=p, field=name)
     return float(v[0])
