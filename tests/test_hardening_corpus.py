@@ -440,8 +440,6 @@ CASES = [
 ]
 #: Cases that currently fail the contract in a reader this file does not own (see the report).
 KNOWN: dict[str, str] = {
-    "nc-rho-text": "io/capytaine.py: a non-numeric rho raises a bare ValueError (float())",
-    "h5-rho-text": "io/bemio.py: a non-numeric rho raises a bare ValueError (float())",
 }
 
 
