@@ -12,6 +12,7 @@ C44/C55, ``m g xG`` in C46, ``m g yG`` in C56). Hydrostatics is the buoyancy par
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Any
 
@@ -290,3 +291,123 @@ def excitation_superposition(t: Any, components: tuple[Any, ...], ramp: Any, w_g
         reim = f(omega[i], bi)
         total += amp[i] * (reim[:n_dof] * cos_[i] - reim[n_dof:] * sin_[i])
     return ramp * total
+
+
+# ------------------------------------------------------------------------------------------
+# time tables: wave terms precomputed in numpy, embedded as interpolants in t
+# ------------------------------------------------------------------------------------------
+
+#: Error constant of :func:`time_table` for a sinusoid of frequency w sampled at dt: the
+#: maximum error is about ``TABLE_ERROR_CONSTANT * (w dt)^3`` times its amplitude (measured:
+#: 0.16, 0.08, 0.055 at w dt = 0.1, 0.2, 0.3; the bound uses the largest).
+TABLE_ERROR_CONSTANT = 0.17
+#: Default relative error target of the tables (of the largest term of each channel).
+TABLE_TOLERANCE = 1e-4
+#: Time samples per block in :func:`sum_components` (two small complex exponentials per block
+#: and one matrix product instead of n_components x n_times cosines).
+_BLOCK = 512
+
+
+def table_step(omega: np.ndarray, weights: np.ndarray, tol: float = TABLE_TOLERANCE) -> float:
+    """Grid step (s) of a time table of ``sum_i Re(c_i e^{i w_i t})`` for a relative error ``tol``.
+
+    The error of each component is ``TABLE_ERROR_CONSTANT (w_i dt)^3 |c_i|``; their sum over the
+    components, relative to ``sum_i |c_i|``, is held below ``tol`` for every channel.
+
+    Parameters
+    ----------
+    omega
+        Component frequencies (rad/s), shape (n,).
+    weights
+        ``|c_i|`` per component and channel, shape (n, n_channels).
+    tol
+        Relative error target.
+    """
+    w = np.abs(np.asarray(omega, dtype=float))
+    a = np.abs(np.asarray(weights, dtype=float)).reshape(w.size, -1)
+    total = a.sum(axis=0)
+    keep = total > 0
+    if w.size == 0 or not np.any(keep) or w.max() == 0:
+        return math.inf
+    # (w dt)^3 weighted mean per channel: dt = (tol / C / <w^3>)^(1/3)
+    w3 = (a[:, keep] * w[:, None] ** 3).sum(axis=0) / total[keep]
+    return float((tol / TABLE_ERROR_CONSTANT / w3.max()) ** (1.0 / 3.0))
+
+
+def sum_components(omega: np.ndarray, coeffs: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``F[n, j] = Re(sum_i coeffs[i, j] e^{i w_i t_n})`` on a uniform grid ``t`` (numpy).
+
+    ``t_n = T_b + tau_m`` (block start plus offset), so ``e^{i w t_n}`` factors and each block
+    of times is one complex matrix product; every exponential is computed directly (no
+    recurrence, no drift over long runs).
+
+    Parameters
+    ----------
+    omega
+        (n,) rad/s.
+    coeffs
+        Complex (n, n_channels).
+    t
+        Uniform times (s), (N,).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, n_channels).
+    """
+    omega = np.asarray(omega, dtype=float)
+    coeffs = np.asarray(coeffs, dtype=complex).reshape(omega.size, -1)
+    t = np.asarray(t, dtype=float)
+    out = np.zeros((t.size, coeffs.shape[1]))
+    if omega.size == 0 or t.size == 0:
+        return out
+    dt = float(t[1] - t[0]) if t.size > 1 else 1.0
+    m = min(_BLOCK, t.size)
+    tau = dt * np.arange(m)
+    inner = np.exp(1j * np.outer(omega, tau))  # (n, m)
+    starts = t[0] + dt * m * np.arange(math.ceil(t.size / m))
+    outer = np.exp(1j * np.outer(starts, omega))  # (n_blocks, n)
+    for j in range(coeffs.shape[1]):
+        block = (outer * coeffs[:, j]) @ inner  # (n_blocks, m)
+        out[:, j] = block.real.ravel()[: t.size]
+    return out
+
+
+def time_table(name: str, dt: float, values: np.ndarray, t: Any) -> Any:
+    """CasADi expression of ``t`` interpolating ``values`` sampled at ``0, dt, 2 dt, ...``.
+
+    Linear interpolation corrected by the interpolated second difference,
+    ``L[F](t) - s (dt - s) / 2 L[F''](t)`` with ``s`` the time since the last sample: continuous,
+    error ``~ TABLE_ERROR_CONSTANT (w dt)^3`` for a sinusoid (linear alone: ``(w dt)^2 / 8``).
+    Equidistant lookup (constant time). ``t`` is clamped to the table (values held beyond).
+
+    Parameters
+    ----------
+    name
+        Interpolant name.
+    dt
+        Sample step (s).
+    values
+        (N, n_channels) samples, N >= 2.
+
+    Returns
+    -------
+    casadi.SX
+        n_channels column.
+    """
+    values = np.asarray(values, dtype=float)
+    if values.ndim == 1:
+        values = values[:, None]
+    n, nch = values.shape
+    f2 = np.zeros_like(values)
+    if n >= 3:
+        f2[1:-1] = (values[2:] - 2.0 * values[1:-1] + values[:-2]) / dt**2
+        f2[0], f2[-1] = f2[1], f2[-2]
+    grid = dt * np.arange(n)
+    data = np.concatenate([values, f2], axis=1)
+    interp = ca.interpolant(name, "linear", [grid], data.ravel(order="C"),
+                            {"lookup_mode": ["exact"]})
+    tc = ca.fmin(ca.fmax(t, 0.0), grid[-1])
+    r = interp(tc)
+    s = tc - ca.floor(tc / dt) * dt
+    return r[:nch] - 0.5 * s * (dt - s) * r[nch:]

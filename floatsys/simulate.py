@@ -48,6 +48,10 @@ OUTPUT_SETS = ("all", "motions")
 #: Output times evaluated per call of the mapped output Function (building a map over a
 #: 100 000-point grid costs more than evaluating it).
 OUTPUT_CHUNK = 4096
+#: Waves with at least this many components have their excitation and elevation tabulated in
+#: time for the run (measured on the example buoy: a regular wave runs faster with the exact
+#: single-component terms, 300 components ~100x faster tabulated).
+TABLE_MIN_COMPONENTS = 4
 #: Relative slack allowed when checking that tf is a whole number of steps.
 _GRID_TOL = 1e-9
 
@@ -388,8 +392,15 @@ def simulate(
     atol = _positive("atol", atol)
     opts = dict(_mapping("solver_options", solver_options))
 
-    model = system.model(radiation="external" if radiation == "convolution" else "state_space")
-    ref = system.model("state_space") if radiation == "convolution" else None
+    # the wave terms are tabulated in time unless the run changes a wave parameter (the
+    # tabulated model has them at their defaults)
+    params = _mapping("parameters", parameters)
+    table = None
+    n_comp = _wave_components(system)
+    if n_comp >= TABLE_MIN_COMPONENTS and not any(str(k).startswith("wave.") for k in params):
+        table = float(t[-1])
+    model = _model(system, "external" if radiation == "convolution" else "state_space", table)
+    ref = _model(system, "state_space", table) if radiation == "convolution" else None
     u = input_matrix(model, t, inputs)
     varying = bool(u.size) and bool(np.any(u != u[:, :1]))
     problem = Problem(t=t, x0=_initial_state(model, x0, ref), u=u,
@@ -460,6 +471,23 @@ def simulate(
     attrs["stats"] = dict(problem.stats)
     return build_results(t, names, [model.outputs[i].unit for i in rows], evaluator.values,
                          attrs)
+
+
+def _wave_components(system: Any) -> int:
+    wave = getattr(system, "wave", None)
+    try:
+        return int(np.size(wave.components().omega))
+    except AttributeError:
+        return 0
+
+
+def _model(system: Any, radiation: str, table: float | None) -> Any:
+    """``system.model(radiation, wave_table=table)``; systems without tables: the plain model."""
+    import inspect
+
+    if table is not None and "wave_table" in inspect.signature(system.model).parameters:
+        return system.model(radiation, wave_table=table)
+    return system.model(radiation)
 
 
 def _system_hydro(system: Any) -> Any:

@@ -55,11 +55,16 @@ from floatsys.connections import LinearPTO, Tether, check_connection_bodies
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, DOF_POSITION_UNITS
 from floatsys.errors import ModelError
 from floatsys.forces import (
+    TABLE_TOLERANCE,
     buoyancy_force,
     drag,
+    excitation_coefficients,
     excitation_superposition,
     formula_stiffness,
     matrix_stiffness,
+    sum_components,
+    table_step,
+    time_table,
     weight,
     wind,
 )
@@ -301,6 +306,7 @@ class _Build:
     position: dict[str, Any] = field(default_factory=dict)
     velocity: dict[str, Any] = field(default_factory=dict)
     forces: dict[str, dict[str, Any]] = field(default_factory=dict)
+    tables: dict[str, Any] | None = None
     extra_outputs: list[tuple[Signal, Any]] = field(default_factory=list)
 
 
@@ -351,7 +357,10 @@ class System:
                  coupling: bool = True, excitation_horizon: float = 3600.0,
                  excitation_dt: float = 0.05, excitation_irf_window: float = 60.0,
                  name: str = "system") -> None:
-        self.name = str(name)
+        if not isinstance(name, str) or not name.strip():
+            raise ModelError(f"must be a non-empty string, got {name!r}", owner="System",
+                             field="name")
+        self.name = name
         self.bodies: list[Body] = list(bodies)
         if not self.bodies:
             raise ModelError("a system needs at least one body", owner=self.name,
@@ -366,13 +375,16 @@ class System:
             raise ModelError(f"body names are not unique: {dup}", owner=self.name,
                              field="bodies")
         self._body = {b.name: b for b in self.bodies}
-        if wave is None:
-            from floatsys.waves import NoWave
+        from floatsys.waves import NoWave, Wave
 
+        if wave is None:
             wave = NoWave()
+        if not isinstance(wave, Wave):
+            raise ModelError(f"expected a floatsys wave (RegularWave, IrregularWave, ...) or "
+                             f"None, got {wave!r}", owner=self.name, field="wave")
         self.wave = wave
-        self.tethers: list[Tether] = list(tethers)
-        self.ptos: list[LinearPTO] = list(ptos)
+        self.tethers: list[Tether] = self._connection_list(tethers, Tether, "tethers")
+        self.ptos: list[LinearPTO] = self._connection_list(ptos, LinearPTO, "ptos")
         conn_names = [c.name for c in (*self.tethers, *self.ptos)]
         dup = sorted({n for n in conn_names if conn_names.count(n) > 1})
         clash = sorted(set(conn_names) & set(names))
@@ -393,23 +405,37 @@ class System:
             raise ModelError(f"must be one of {EXCITATION_MODES}, got {excitation!r}",
                              owner=self.name, field="excitation")
         self.excitation = excitation
+        if not isinstance(coupling, bool | np.bool_):
+            raise ModelError(f"expected True or False, got {coupling!r}", owner=self.name,
+                             field="coupling")
         self.coupling = bool(coupling)
-        self.rho_air = float(rho_air)
-        self.wind_speed = float(wind_speed)
-        self.wind_direction = float(wind_direction)
-        self.excitation_horizon = float(excitation_horizon)
-        self.excitation_dt = float(excitation_dt)
-        self.excitation_irf_window = float(excitation_irf_window)
-        for key in ("excitation_horizon", "excitation_dt", "excitation_irf_window"):
-            value = getattr(self, key)
-            if not math.isfinite(value) or value <= 0:
-                raise ModelError(f"must be positive, got {value!r}", owner=self.name, field=key)
+        self.rho_air = self._real("rho_air", rho_air, nonnegative=True)
+        self.wind_speed = self._real("wind_speed", wind_speed)
+        self.wind_direction = self._real("wind_direction", wind_direction)
+        self.excitation_horizon = self._real("excitation_horizon", excitation_horizon,
+                                             positive=True)
+        self.excitation_dt = self._real("excitation_dt", excitation_dt, positive=True)
+        self.excitation_irf_window = self._real("excitation_irf_window",
+                                                excitation_irf_window, positive=True)
+        if hydro is not None:
+            import xarray as xr
+
+            if not isinstance(hydro, xr.Dataset):
+                raise ModelError(f"expected HydroData (an xarray.Dataset from "
+                                 f"floatsys.read_hydro) or None, got {hydro!r}; read a file "
+                                 f"with floatsys.read_hydro(path)", owner=self.name,
+                                 field="hydro")
+        if radiation_fit is not None and not all(
+                hasattr(radiation_fit, a) for a in ("dofs", "A", "B", "C", "restrict")):
+            raise ModelError(f"expected a RadiationFit (floatsys.fit_radiation) or None, got "
+                             f"{radiation_fit!r}", owner=self.name, field="radiation_fit")
         self.hydro = self._link_hydro(hydro)
         self.rho, self.g = self._densities(rho, g)
         self._radiation_fit_given = radiation_fit
         self._user_forces: list[_UserForce] = []
         self._user_parameters: list[Signal] = []
         self._models: dict[str, OdeModel] = {}
+        self._tabulated: dict[str, tuple[float, OdeModel]] = {}
         self._fit_cache: _Radiation | None = None
         self._check_mass_matrix()
 
@@ -420,6 +446,35 @@ class System:
                 f"coupling={self.coupling})")
 
     # ------------------------------------------------------------------ set-up helpers
+    def _real(self, key: str, value: Any, *, positive: bool = False,
+              nonnegative: bool = False) -> float:
+        """A finite real number (ModelError naming ``key`` otherwise)."""
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ModelError(f"expected a number, got {value!r}", owner=self.name,
+                             field=key) from None
+        if isinstance(value, bool) or not math.isfinite(v):
+            raise ModelError(f"must be a finite number, got {value!r}", owner=self.name,
+                             field=key)
+        if positive and v <= 0:
+            raise ModelError(f"must be positive, got {value!r}", owner=self.name, field=key)
+        if nonnegative and v < 0:
+            raise ModelError(f"must be >= 0, got {value!r}", owner=self.name, field=key)
+        return v
+
+    def _connection_list(self, items: Any, kind: type, key: str) -> list[Any]:
+        try:
+            out = list(items)
+        except TypeError:
+            raise ModelError(f"expected a list of {kind.__name__}, got {items!r}",
+                             owner=self.name, field=key) from None
+        for c in out:
+            if not isinstance(c, kind):
+                raise ModelError(f"expected {kind.__name__} objects, got {c!r}",
+                                 owner=self.name, field=key)
+        return out
+
     def _densities(self, rho: float | None, g: float | None) -> tuple[float, float]:
         out = []
         for key, given in (("rho", rho), ("g", g)):
@@ -430,10 +485,7 @@ class System:
                                      owner=self.name, field=key)
                 value = data
             else:
-                value = float(given)
-                if not math.isfinite(value) or value <= 0:
-                    raise ModelError(f"must be positive, got {given!r}", owner=self.name,
-                                     field=key)
+                value = self._real(key, given, positive=True)
                 if data is not None and abs(value - data) > 1e-9 * data:
                     raise ModelError(f"{key}={value:g} differs from the hydro data's {data:g}; "
                                      f"re-read the data with read_hydro(path, {key}=...)",
@@ -595,6 +647,7 @@ class System:
         sig = Signal(name, unit, description or "user parameter", v, _nominal(v), lower, upper)
         self._user_parameters.append(sig)
         self._models.clear()
+        self._tabulated.clear()
         return sig
 
     def add_force(self, name: str, fn: Callable[[ForceContext], Mapping[str, Any]]) -> None:
@@ -615,6 +668,7 @@ class System:
             raise ModelError("expected a callable fn(ctx)", owner=name, field="fn")
         self._user_forces.append(_UserForce(name, fn))
         self._models.clear()
+        self._tabulated.clear()
 
     # ------------------------------------------------------------------ signals
     def _state_signals(self) -> list[Signal]:
@@ -708,7 +762,8 @@ class System:
         return self._fit_cache
 
     # ------------------------------------------------------------------ model
-    def model(self, radiation: str = "state_space") -> OdeModel:
+    def model(self, radiation: str = "state_space", *,
+              wave_table: float | None = None) -> OdeModel:
         """The ODE in one radiation form, built once and cached.
 
         Parameters
@@ -716,15 +771,37 @@ class System:
         radiation
             ``"state_space"`` (fitted memory states), ``"external"`` (memory integral as the
             extra argument ``f_mem``) or ``"none"``.
+        wave_table
+            ``None`` (default): the wave terms are the exact sums over the wave components,
+            with the wave parameters live (FMU, optimal control). A horizon (s): the wave
+            terms with the wave parameters at their defaults are precomputed on ``[0,
+            wave_table]`` (see :meth:`wave_tables`): the excitation (superposition mode) and
+            the elevation output ``eta``; the drag kinematics stay exact at the moving body
+            point and follow the ``wave.*`` parameters, the tables do not. A cached tabulated
+            model with a longer horizon is reused.
         """
         if radiation not in RADIATION_MODES:
             raise ModelError(f"must be one of {RADIATION_MODES}, got {radiation!r}",
                              owner=self.name, field="radiation")
-        if radiation not in self._models:
-            self._models[radiation] = self._build(radiation)
-        return self._models[radiation]
+        from floatsys.waves import NoWave
 
-    def _build(self, radiation: str) -> OdeModel:
+        if wave_table is None or isinstance(self.wave, NoWave):
+            if radiation not in self._models:
+                self._models[radiation] = self._build(radiation)
+            return self._models[radiation]
+        try:
+            horizon = float(wave_table)
+        except (TypeError, ValueError):
+            horizon = math.nan
+        if not math.isfinite(horizon) or horizon <= 0:
+            raise ModelError(f"must be a positive horizon (s), got {wave_table!r}",
+                             owner=self.name, field="wave_table")
+        cached = self._tabulated.get(radiation)
+        if cached is None or cached[0] < horizon:
+            self._tabulated[radiation] = (horizon, self._build(radiation, horizon))
+        return self._tabulated[radiation][1]
+
+    def _build(self, radiation: str, horizon: float | None = None) -> OdeModel:
         memory_dofs = self._memory_dofs(radiation)
         rad = self._radiation(memory_dofs) if (radiation == "state_space" and memory_dofs) \
             else None
@@ -744,6 +821,8 @@ class System:
         usym = {s.name: u[i] for i, s in enumerate(inputs)}
         bld = _Build(t=t, p=psym, u=usym, p_vec=p,
                      p0=np.array([s.start for s in parameters], dtype=float))
+        if horizon is not None:
+            bld.tables = self._table_expressions(t, horizon)
         q, v = x[:nq], x[nq:2 * nq]
         k = 0
         for b in self.bodies:
@@ -814,6 +893,9 @@ class System:
             if np.any(b.drag_area * b.drag_coefficient):
                 fluid = None
                 if not (still or b.drag_in_still_water):
+                    # exact at the moving point: the bodies drift (surge ~ 17 m in 600 s for
+                    # the example buoy), so a table at x0 with a first-order correction would
+                    # be off by k dx ~ 1 rad
                     xg = ca.DM(b.x0) + pos[:3]
                     fluid = sym_wave.velocity(bld.t, xg[0], xg[1], xg[2])
                 forces["drag"] = drag(b, vel, fluid, self.rho)
@@ -840,7 +922,9 @@ class System:
             # X is relative to the wave at the global origin with the body where the BEM run
             # put it; a body placed elsewhere sees the wave shifted by its horizontal offset
             dx, dy = b.x0[:2] - origins[b.name][:2]
-            if self.excitation == "superposition":
+            if self.excitation == "superposition" and bld.tables is not None:
+                f = bld.tables[f"{b.name}.excitation"]
+            elif self.excitation == "superposition":
                 omega, amp, phase, beta, k = comps
                 if dx or dy:
                     phase = phase - k * (dx * ca.cos(beta) + dy * ca.sin(beta))
@@ -898,9 +982,76 @@ class System:
                           for j in range(len(labels))], axis=1)
         force = force[: grid.size]
         body = labels[0].rpartition(".")[0]
-        interp = ca.interpolant(f"{body}_excitation_irf", "linear", [grid],
-                                force.ravel(order="C"))
-        return ca.reshape(interp(ca.fmin(ca.fmax(t, 0.0), grid[-1])), len(labels), 1)
+        return time_table(f"{body}_excitation_irf", dt, force, t)
+
+    # ------------------------------------------------------------------ wave tables
+    def wave_table_channels(self) -> tuple[np.ndarray, list[str], np.ndarray]:
+        """The wave terms as sums of components: ``F_j(t) = ramp(t) Re(sum_i c_ij e^{i w_i t})``.
+
+        Channels (wave parameters at their defaults): ``"eta"`` (elevation at the origin, m)
+        and ``"<body>.excitation.<dof>"`` (superposition excitation, N or N m) for each hydro
+        body. Channels that are zero for every component are left out. The drag kinematics
+        are not tabulated: they depend on where the body has moved to.
+
+        Returns
+        -------
+        omega, names, coeffs
+            Frequencies (n,), channel names, complex coefficients (n, n_channels).
+        """
+        c = self.wave.components()
+        omega = np.asarray(c.omega, dtype=float)
+        base = c.amplitude * np.exp(1j * c.phase)
+        cb, sb = np.cos(c.direction), np.sin(c.direction)
+        names, cols = ["eta"], [base]
+        hydro_ok = (self.excitation == "superposition" and self.hydro is not None)
+        if hydro_ok:
+            w_grid = self.hydro["omega"].values
+            b_grid = self.hydro["wave_direction"].values
+            origins = dict(zip(self.hydro["body"].values.tolist(),
+                               self.hydro["body_origin"].values, strict=True))
+        for b in self.bodies:
+            if hydro_ok and b.hydro_body is not None:
+                labels = self._body_labels(b)
+                xdata = self.hydro["excitation_force"].sel(influenced_dof=labels).values
+                x = excitation_coefficients(omega, np.broadcast_to(c.direction, omega.shape)
+                                            .copy(), w_grid, b_grid, xdata, b.name)
+                dx, dy = b.x0[:2] - origins[b.name][:2]
+                shift = np.exp(-1j * c.wavenumber * (dx * cb + dy * sb))
+                for j, d in enumerate(DOF_NAMES):
+                    names.append(f"{b.name}.excitation.{d}")
+                    cols.append(base * shift * x[:, j])
+        coeffs = np.stack(cols, axis=1) if omega.size else np.zeros((0, len(cols)), complex)
+        keep = [j for j in range(len(names)) if j == 0 or np.any(np.abs(coeffs[:, j]) > 0)]
+        return omega, [names[j] for j in keep], coeffs[:, keep]
+
+    def wave_tables(self, horizon: float,
+                    tol: float = TABLE_TOLERANCE) -> tuple[float, list[str], np.ndarray]:
+        """The channels of :meth:`wave_table_channels` sampled on ``[0, horizon]`` (numpy).
+
+        The step follows :func:`floatsys.forces.table_step` for ``tol`` (relative error of
+        :func:`floatsys.forces.time_table`), at most ``horizon / 2``.
+
+        Returns
+        -------
+        dt, names, values
+            Step (s), channel names, values (N, n_channels).
+        """
+        omega, names, coeffs = self.wave_table_channels()
+        dt = min(table_step(omega, np.abs(coeffs), tol), horizon / 2.0)
+        t = dt * np.arange(math.ceil(horizon / dt) + 1)
+        values = sum_components(omega, coeffs, t) * self.wave.ramp(t)[:, None]
+        return dt, names, values
+
+    def _table_expressions(self, t: Any, horizon: float) -> dict[str, Any]:
+        dt, names, values = self.wave_tables(horizon)
+        expr = time_table(f"{self.name}_wave_table", dt, values, t)
+        chan = {n: expr[j] for j, n in enumerate(names)}
+        out: dict[str, Any] = {"eta": chan["eta"], "_channels": chan}
+        for b in self.bodies:
+            if b.hydro_body is not None:
+                out[f"{b.name}.excitation"] = ca.vertcat(*[
+                    chan.get(f"{b.name}.excitation.{d}", ca.SX(0.0)) for d in DOF_NAMES])
+        return out
 
     def _connections(self, bld: _Build) -> None:
         def state(name: str | None) -> dict[str, Any] | None:
@@ -924,6 +1075,12 @@ class System:
                  out["tension"]),
                 (Signal(f"{tet.name}.elongation", "m", "line length minus natural length"),
                  out["elongation"]),
+                (Signal(f"{tet.name}.elongation_rate", "m/s", "rate of the elongation"),
+                 out["elongation_rate"]),
+                (Signal(f"{tet.name}.damper_power", "W",
+                        "power dissipated by the line's damper (its force while taut times "
+                        "the elongation rate)"),
+                 self._tether_damper_force(tet, out, bld.p) * out["elongation_rate"]),
             ]
         for pto in self.ptos:
             out = pto.forces(state(pto.body_a), state(pto.body_b), bld.p,
@@ -942,6 +1099,25 @@ class System:
                 (Signal(f"{pto.name}.relative_velocity", vu, "v_a - v_b along the PTO"),
                  out["relative_velocity"]),
             ]
+
+    @staticmethod
+    def _tether_damper_force(tet: Tether, out: Mapping[str, Any], p: Mapping[str, Any]) -> Any:
+        """The damper part of a tether's line force (N), as in :meth:`Tether.forces`.
+
+        A slack line's damper acts only while taut (the same C1 step of the elongation), so
+        its power is zero while slack; near the slack limit the smoothed tension can differ
+        from spring + damper by the smoothing scale.
+        """
+        from floatsys.connections import piecewise_linear, smooth_step
+
+        rate = out["elongation_rate"]
+        if tet.damper_table is None:
+            force = p[f"{tet.name}.damping"] * rate
+        else:
+            force = p[f"{tet.name}.damper_scale"] * piecewise_linear(rate, tet.damper_table)
+        if tet.slack:
+            force = smooth_step(out["elongation"], p[f"{tet.name}.slack_smoothing"]) * force
+        return force
 
     def _user(self, bld: _Build, sym_wave: Any) -> list[str]:
         kinds = []
@@ -988,7 +1164,8 @@ class System:
                                 f"{d} acceleration of {b.name}")]
                 exprs += [bld.position[b.name][i], bld.velocity[b.name][i], acc[i]]
         sigs.append(Signal("eta", "m", "wave elevation at the origin"))
-        exprs.append(sym_wave.elevation(bld.t, 0.0, 0.0))
+        exprs.append(sym_wave.elevation(bld.t, 0.0, 0.0) if bld.tables is None
+                     else bld.tables["eta"])
         for b in self.bodies:
             for kind in (*FORCE_KINDS, *user_kinds):
                 f = bld.forces[b.name][kind]

@@ -152,3 +152,28 @@ def test_excitation_coefficients_interpolate_linearly_and_warn_outside():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         excitation_coefficients(np.array([2.0]), np.array([0.0]), w, b, x, "t")
+
+
+def test_sum_components_is_the_direct_sum():
+    from floatsys.forces import sum_components
+
+    rng = np.random.default_rng(1)
+    omega = rng.uniform(0.2, 3.0, 50)
+    coeffs = rng.normal(size=(50, 2)) + 1j * rng.normal(size=(50, 2))
+    t = 0.07 * np.arange(1500)  # several blocks, the last one partial
+    direct = (coeffs[None, :, :] * np.exp(1j * omega[None, :, None] * t[:, None, None])).sum(1)
+    assert np.allclose(sum_components(omega, coeffs, t), direct.real, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("omega", [0.5, 1.5, 3.0])
+def test_time_table_error_follows_its_step_rule(omega):
+    from floatsys.forces import TABLE_TOLERANCE, table_step, time_table
+
+    dt = table_step(np.array([omega]), np.ones((1, 1)))
+    grid = dt * np.arange(int(60.0 / dt) + 1)
+    t = ca.SX.sym("t")
+    f = ca.Function("f", [t], [time_table("f", dt, np.cos(omega * grid + 0.3), t)])
+    times = np.random.default_rng(2).uniform(1.0, 59.0, 2000)
+    err = np.asarray(f.map(times.size)(times[None, :])).ravel() - np.cos(omega * times + 0.3)
+    assert np.abs(err).max() < TABLE_TOLERANCE
+    assert np.abs(err).max() > TABLE_TOLERANCE / 20  # the step is not needlessly fine

@@ -208,58 +208,6 @@ SPEC["export_fmu"] = (_export, {
 
 #: (callable, parameter, repr of the bad value) -> why it currently fails (see the report).
 KNOWN: dict[tuple[str, str, str], str] = {
-    ('System', 'hydro', "'file.nc'"):
-        "system.py System: hydro='file.nc' accepted silently",
-    ('System', 'hydro', '3'):
-        'system.py System: hydro=3 accepted silently',
-    ('System', 'radiation_fit', "'abc'"):
-        "system.py System: radiation_fit='abc' accepted silently",
-    ('System', 'wave', "'regular'"):
-        "system.py System: wave='regular' accepted silently",
-    ('System', 'wave', '3'):
-        'system.py System: wave=3 accepted silently',
-    ('System', 'rho', "'abc'"):
-        'system.py System: rho=\'abc\' bare ValueError: "could not convert string to float: \'abc…',
-    ('System', 'tethers', '[3]'):
-        'system.py System: tethers=[3] bare AttributeError: "\'int\' object has no attribute \'na…',
-    ('System', 'ptos', '[3]'):
-        'system.py System: ptos=[3] bare AttributeError: "\'int\' object has no attribute \'name…',
-    ('System', 'g', "'abc'"):
-        'system.py System: g=\'abc\' bare ValueError: "could not convert string to float: \'abc\'"',
-    ('System', 'rho_air', 'nan'):
-        'system.py System: rho_air=nan accepted silently',
-    ('System', 'rho_air', 'inf'):
-        'system.py System: rho_air=inf accepted silently',
-    ('System', 'rho_air', '-1.0'):
-        'system.py System: rho_air=-1.0 accepted silently',
-    ('System', 'rho_air', "'abc'"):
-        'system.py System: rho_air=\'abc\' bare ValueError: "could not convert string to float:…',
-    ('System', 'wind_speed', 'nan'):
-        'system.py System: wind_speed=nan accepted silently',
-    ('System', 'wind_speed', 'inf'):
-        'system.py System: wind_speed=inf accepted silently',
-    ('System', 'wind_speed', "'abc'"):
-        'system.py System: wind_speed=\'abc\' bare ValueError: "could not convert string to float…',
-    ('System', 'wind_direction', 'nan'):
-        'system.py System: wind_direction=nan accepted silently',
-    ('System', 'wind_direction', 'inf'):
-        'system.py System: wind_direction=inf accepted silently',
-    ('System', 'wind_direction', "'abc'"):
-        'system.py System: wind_direction=\'abc\' bare ValueError: "could not convert string to f…',
-    ('System', 'coupling', "'no'"):
-        "system.py System: coupling='no' accepted silently",
-    ('System', 'coupling', '2'):
-        'system.py System: coupling=2 accepted silently',
-    ('System', 'excitation_horizon', "'abc'"):
-        'system.py System: excitation_horizon=\'abc\' bare ValueError: "could not convert string…',
-    ('System', 'excitation_dt', "'abc'"):
-        'system.py System: excitation_dt=\'abc\' bare ValueError: "could not convert string to fl…',
-    ('System', 'excitation_irf_window', "'abc'"):
-        'system.py System: excitation_irf_window=\'abc\' bare ValueError: "could not convert stri…',
-    ('System', 'name', "''"):
-        "system.py System: name='' accepted silently",
-    ('System', 'name', '3'):
-        'system.py System: name=3 accepted silently',
 }
 
 

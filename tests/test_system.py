@@ -571,3 +571,43 @@ def test_irregular_wave_excitation_and_symbolic_hs():
         assert got == pytest.approx(float(expected), rel=1e-9, abs=1e-9 * np.abs(x3).max())
         p = m.parameter_vector({"wave.Hs": 4.0})
         assert _output(m, t, m.x0, name, p) == pytest.approx(2.0 * got, rel=1e-9)
+
+
+def test_wave_table_matches_the_exact_superposition():
+    """The tabulated excitation and eta agree with the exact sums to the table tolerance."""
+    from floatsys.forces import TABLE_TOLERANCE
+    from floatsys.waves import IrregularWave
+
+    hydro = _read_sphere()
+    body = Body.from_hydro(hydro, "sphere", mass=SPHERE_MASS, active_dofs=("surge", "heave"))
+    wave = IrregularWave(Hs=2.0, Tp=8.0, n_components=300, seed=2)
+    system = System([body], hydro=hydro, wave=wave)
+    exact, table = system.model("none"), system.model("none", wave_table=400.0)
+    assert system.model("none", wave_table=200.0) is table  # a longer table is reused
+    t = np.random.default_rng(0).uniform(0.0, 400.0, 400)
+    for name in ("sphere.heave.force_excitation", "sphere.surge.force_excitation", "eta"):
+        i = exact.index("output", name)
+        args = (t[None, :], np.tile(exact.x0[:, None], t.size), [], exact.p0)
+        f_exact = np.asarray(exact.output.map(t.size)(*args))[i]
+        f_table = np.asarray(table.output.map(t.size)(*args))[i]
+        # the step is chosen for TABLE_TOLERANCE relative to sum |c_i|, ~3-4 x the peak
+        assert np.abs(f_table - f_exact).max() < TABLE_TOLERANCE * np.abs(f_exact).max()
+    # the table freezes the wave parameters; the exact model follows them
+    p = exact.parameter_vector({"wave.Hs": 4.0})
+    i = exact.index("output", "eta")
+    assert float(exact.output(10.0, exact.x0, [], p)[i]) == pytest.approx(
+        2.0 * float(table.output(10.0, table.x0, [], p)[i]), rel=1e-3)
+
+
+def test_tether_elongation_rate_and_damper_power():
+    system, _ = _reference_two_body()
+    m = system.model()
+    x = m.initial_state({"buoy.heave": 0.5, "buoy.heave_velocity": 0.3,
+                         "plate.heave_velocity": -0.2})
+    # buoy 0.5 m up, rising at 0.3 m/s; plate sinking at 0.2 m/s: the line stretches at 0.5 m/s
+    assert _output(m, 0.0, x, "tether.elongation_rate") == pytest.approx(0.5)
+    assert _output(m, 0.0, x, "tether.damper_power") == pytest.approx(1e4 * 0.5**2)
+    # slack (buoy 0.5 m down) and re-stretching: the damper does no work
+    x = m.initial_state({"buoy.heave": -0.5, "buoy.heave_velocity": 0.3})
+    assert _output(m, 0.0, x, "tether.elongation_rate") == pytest.approx(0.3)
+    assert _output(m, 0.0, x, "tether.damper_power") == 0.0

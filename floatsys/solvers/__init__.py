@@ -65,3 +65,33 @@ class _NoBar:
 
     def close(self) -> None:
         pass
+
+
+_JIT_DIR: list[str] = []
+
+
+def jit_directory() -> str:
+    """A private temporary folder for CasADi's jit files, made on first use, removed at exit.
+
+    CasADi writes ``jit_tmp*.c`` and the shell compiler's ``tmp_casadi_compiler_shell*``
+    objects into the current directory by default; the jit options below send them here.
+    """
+    if not _JIT_DIR:
+        import atexit
+        import shutil
+        import tempfile
+
+        path = tempfile.mkdtemp(prefix="floatsys_jit_")
+        atexit.register(shutil.rmtree, path, ignore_errors=True)
+        _JIT_DIR.append(path)
+    return _JIT_DIR[0]
+
+
+def jit_options(flags: tuple[str, ...] = ("-O1",)) -> dict[str, Any]:
+    """CasADi Function options compiling with the shell compiler in :func:`jit_directory`."""
+    import os
+
+    folder = jit_directory()
+    return {"jit": True, "compiler": "shell",
+            "jit_options": {"flags": list(flags), "verbose": False,
+                            "directory": folder + os.sep}}

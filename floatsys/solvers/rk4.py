@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from floatsys.errors import ModelError, SimulationError
-from floatsys.solvers import Problem, progress_bar
+from floatsys.solvers import Problem, jit_options, progress_bar
 
 #: Steps per mapaccum chunk: large enough that the Python loop is negligible, small enough to
 #: build in milliseconds.
@@ -75,8 +75,7 @@ def integrate(
     if jit:
         # compile the step once; every chunk length reuses it through mapaccum
         step = ca.Function("rk4_step_jit", step.sx_in(), step.call(step.sx_in()),
-                           {"jit": True, "compiler": "shell",
-                            "jit_options": {"flags": ["-O1"], "verbose": False}})
+                           jit_options(("-O1",)))
     setup = time.perf_counter() - t_setup
     n = problem.n_steps
     funcs: dict[int, ca.Function] = {}

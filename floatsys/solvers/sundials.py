@@ -14,6 +14,7 @@ one C++ loop). With constant inputs the whole grid is one call.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -22,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from floatsys.errors import ModelError, SimulationError
-from floatsys.solvers import Problem, progress_bar
+from floatsys.solvers import Problem, jit_directory, jit_options, progress_bar
 
 #: Number of progress updates for a chunked run with a progress bar.
 PROGRESS_CHUNKS = 50
@@ -80,9 +81,11 @@ def integrate(
     opts: dict[str, Any] = {"abstol": atol, "reltol": rtol, "max_num_steps": 100_000_000}
     opts.update(options or {})
     if opts.get("jit"):
-        # compile the right-hand side and its Jacobian (needs a C compiler on PATH)
-        opts.setdefault("compiler", "shell")
-        opts.setdefault("jit_options", {"flags": ["-O2"], "verbose": False})
+        # compile the right-hand side and its Jacobian (needs a C compiler on PATH), in a
+        # temporary folder (not the user's working directory)
+        jit = jit_options(("-O2",))
+        opts.setdefault("compiler", jit["compiler"])
+        opts["jit_options"] = {**jit["jit_options"], **(opts.get("jit_options") or {})}
     dt, n = problem.dt, problem.n_steps
     nx = problem.x0.size
     unscale = ca.diag(ca.DM(nom))
@@ -102,7 +105,12 @@ def integrate(
         nonlocal setup
         if m not in built:
             t_setup = time.perf_counter()
+            # the integrator's jit writes its C source into the working directory whatever
+            # the options say: build it from the private jit folder
+            cwd = os.getcwd()
             try:
+                if opts.get("jit"):
+                    os.chdir(jit_directory())
                 built[m] = ca.integrator(f"{method}_{m}", method, dae, 0.0,
                                          dt * np.arange(1, m + 1), opts)
             except RuntimeError as exc:
@@ -110,6 +118,8 @@ def integrate(
                 raise ModelError(f"{method} rejected the options {sorted(opts)}: "
                                  f"{(msg or str(exc).splitlines())[-1].strip()}",
                                  owner="simulate", field="solver_options") from None
+            finally:
+                os.chdir(cwd)
             setup += time.perf_counter() - t_setup
         return built[m]
 
