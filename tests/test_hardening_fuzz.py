@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 from conftest import SHARED_DATA, TEST01_OUT
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from floatsys.errors import FloatsysError
@@ -154,9 +154,6 @@ ROW = st.tuples(st.one_of(st.sampled_from([-1.0, 0.0]), st.floats(allow_nan=True
 @FUZZ
 @given(rows=st.lists(ROW, min_size=0, max_size=30))
 def test_generated_radiation_rows(work, numeric_set, rows):
-    # a .1 without any finite period is the corpus case num-only-zero-frequency-row (a known
-    # bare ValueError in io/_wamit_common.py); it is not fuzzed again here
-    assume(any(per not in (-1.0, 0.0) for per, *_ in rows))
     p = _fresh(work, "gen.1")
     p.write_text("\n".join(f"{a:.6E} {i:5d} {j:5d} {x:.6E} {y:.6E}" for a, i, j, x, y in rows))
     for suffix in (".3", ".hst"):
