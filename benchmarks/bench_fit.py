@@ -5,8 +5,11 @@ Run from the repository root::
     python benchmarks/bench_fit.py [--max-order N] [--tolerance T]
 
 Prints one row per case: pairs fitted, total states, worst R² of K(t), B(w) and A(w) - A_inf
-over the fitted pairs, the passivity margin and the fit time (wall clock, one run, reading the
-file excluded). Cases whose file is absent are listed as skipped.
+over the fitted pairs, the passivity margin, the fit time (wall clock, one run, reading the
+file excluded), the slowest and fastest pole (|p|, rad/s) and the smallest damping ratio
+-Re p / |p| of the model (light poles near the end of the data band set the step size of
+adaptive solvers). Cases whose file is absent are listed as skipped. ``--dofs`` restricts
+every case to the DOFs with those names (e.g. ``surge heave pitch``, as models/single_body.py).
 
 BLAS runs single-threaded unless OPENBLAS_NUM_THREADS / OMP_NUM_THREADS are set: the fit is a
 sequence of small dense problems, and on a shared, loaded machine OpenBLAS threads contend
@@ -66,12 +69,22 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-order", type=int, default=10)
     parser.add_argument("--tolerance", type=float, default=1e-3)
+    parser.add_argument("--skip-threshold", type=float, default=None,
+                        help="fit_radiation's skip_threshold (default: its own default)")
+    parser.add_argument("--dofs", nargs="*", default=None,
+                        help="DOF names to keep per body, e.g. surge heave pitch")
     args = parser.parse_args(argv)
     from floatsys.hydro.prony import fit_radiation
 
+    options = {"tolerance": args.tolerance, "max_order": args.max_order}
+    if args.skip_threshold is not None:
+        options["skip_threshold"] = args.skip_threshold
     header = (f"{'case':<22s} {'dofs':>4s} {'pairs':>5s} {'states':>6s} {'min R2_K':>9s} "
-              f"{'min R2_B':>9s} {'min R2_A':>9s} {'passivity':>10s} {'fit s':>7s}  notes")
-    print(f"max_order={args.max_order}, tolerance={args.tolerance:g} (1 - R2 of K)")
+              f"{'min R2_B':>9s} {'min R2_A':>9s} {'passivity':>10s} {'fit s':>7s} "
+              f"{'|p| min':>7s} {'|p| max':>7s} {'zeta min':>8s}  notes")
+    print(f"max_order={args.max_order}, tolerance={args.tolerance:g} (1 - R2 of K)"
+          + (f", skip_threshold={args.skip_threshold:g}" if args.skip_threshold is not None
+             else "") + (f", dofs {' '.join(args.dofs)}" if args.dofs else ""))
     print(header)
     print("-" * len(header))
     for name, path, rho in CASES:
@@ -79,11 +92,16 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:<22s} skipped: {path} not present")
             continue
         hydro, note = _read(path, rho, GRAVITY.get(name))
+        dofs = [str(d) for d in hydro["influenced_dof"].values
+                if not args.dofs or str(d).rsplit(".", 1)[-1] in args.dofs]
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             start = time.perf_counter()
-            fit = fit_radiation(hydro, tolerance=args.tolerance, max_order=args.max_order)
+            fit = fit_radiation(hydro, dofs=dofs, **options)
             elapsed = time.perf_counter() - start
+        lam = fit.eigenvalues()
+        mag = np.abs(lam)
+        zeta = float((-lam.real / mag).min()) if lam.size else float("nan")
         rep = fit.report
         fitted = ~rep["skipped"].values
         upper = np.triu(np.ones_like(fitted, dtype=bool))
@@ -94,7 +112,8 @@ def main(argv: list[str] | None = None) -> int:
                              f"{len(caught)} warnings" if caught else "") if n]
         print(f"{name:<22s} {len(fit.dofs):4d} {pairs:5d} {fit.n_states:6d} "
               f"{worst['r2_K']:9.5f} {worst['r2_B']:9.5f} {worst['r2_A']:9.4f} "
-              f"{fit.passivity_margin:10.2e} {elapsed:7.2f}  {'; '.join(notes)}")
+              f"{fit.passivity_margin:10.2e} {elapsed:7.2f} {mag.min():7.3f} {mag.max():7.2f} "
+              f"{zeta:8.4f}  {'; '.join(notes)}")
     return 0
 
 

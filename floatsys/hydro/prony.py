@@ -3,7 +3,10 @@
 For each DOF pair (i, j), j >= i (K_ji = K_ij reuses the fit), ``K_ij(t)`` is sampled on a
 uniform grid and fitted as ``Re sum_k r_k e^{p_k t}`` (stable poles, conjugate pairs, no direct
 term) with the matrix-pencil method (Hua & Sarkar 1990). The order grows from 1 until the fit
-meets the tolerance or reaches ``max_order``.
+meets the tolerance or reaches ``max_order`` (the lowest order that meets it is kept).
+Narrow poles at the top of the data band (truncation ringing, :func:`band_edge_poles`) are
+dropped before the residues are fitted, and noise-level couplings are not fitted at all
+(``skip_threshold``).
 
 Tolerance
     The fit quality of a pair is the coefficient of determination R² = 1 - SS_res / SS_tot
@@ -247,6 +250,7 @@ def fit_pair(
     refit: str = "time",
     zero_dc: bool = True,
     w_max: float | None = None,
+    edge_fallback: bool = True,
 ) -> PairFit:
     """Fit one impulse response K(t) (samples k at t = n dt) with increasing order.
 
@@ -269,8 +273,12 @@ def fit_pair(
         Constrain the residues so that ``int_0^inf K dt = B(0) = 0`` exactly (see
         :func:`_physical_constraints`).
     w_max
-        Highest frequency of the data (rad/s): poles of :func:`band_edge_poles` are not
-        used. None keeps every stable pole.
+        Highest frequency of the data (rad/s): fits without the poles of
+        :func:`band_edge_poles` are preferred (the lowest order of those that meets the
+        tolerance). None keeps every stable pole.
+    edge_fallback
+        When no fit without band-edge poles meets the tolerance up to ``max_order``, take the
+        lowest order that meets it with them (True), or never use them (False).
     """
     t = dt * np.arange(k.size)
     _, v = _pencil_svd(k, None)
@@ -302,32 +310,53 @@ def fit_pair(
                        _r2(a_data, h_fit.imag / omega), (1 - r2_k) <= tolerance, reflected,
                        k.size, n_edge)
 
-    def pencil_poles(n: int) -> tuple[np.ndarray, int, int]:
-        poles, reflected = _clean_poles(_poles_from_v(v, dt, n), dt)
-        edge = (band_edge_poles(poles, w_max) if w_max is not None
-                else np.zeros(poles.size, dtype=bool))
-        return poles[~edge], reflected, int(edge.sum())
+    def pencil_candidates(n: int) -> tuple[list[PairFit], list[PairFit]]:
+        """Fits of the order-n pencil poles, and of the most energetic n of the 2n-pencil:
+        without the band-edge poles, and (where there were any) with them."""
+        sets = [(n, n)] + ([(2 * n, n)] if 2 * n <= n_max else [])
+        free, with_edge = [], []
+        for n_pencil, n_keep in sets:
+            poles, reflected = _clean_poles(_poles_from_v(v, dt, n_pencil), dt)
+            edge = (band_edge_poles(poles, w_max) if w_max is not None
+                    else np.zeros(poles.size, dtype=bool))
+            keep_edge = edge_fallback and bool(edge.any())
+            for use, out in ((poles[~edge], free), (poles, with_edge if keep_edge else None)):
+                if out is None or not use.size:
+                    continue
+                if n_pencil > n_keep:
+                    # over-fit with twice the order, keep the poles that carry most of the
+                    # energy (|r|^2 / 2|Re p|, the L2 norm of each mode): better for kernels
+                    # with long ringing (multi-column semis) than the first n singular
+                    # directions alone
+                    use = _most_energetic(use, solve(use), n_keep)
+                    if not use.size:
+                        continue
+                out.append(candidate(use, reflected, int(edge.sum()) if out is free else 0))
+        return free, with_edge
 
     n_max = v.shape[1] - 1
+    # lowest order meeting the tolerance without band-edge poles; failing that at every order,
+    # the lowest order meeting it with them; failing that, the best score without them
+    fallback: PairFit | None = None
+    best_edge: PairFit | None = None
     for order in range(1, min(max_order, n_max) + 1):
-        poles, reflected, n_edge = pencil_poles(order)
-        cands = [candidate(poles, reflected, n_edge)] if poles.size else []
-        if 2 * order <= n_max:
-            # over-fit with twice the order, keep the poles that carry most of the energy
-            # (|r|^2 / 2|Re p|, the L2 norm of each mode): better for kernels with long ringing
-            # (multi-column semis) than the first `order` singular directions alone
-            wide, refl_wide, edge_wide = pencil_poles(2 * order)
-            if wide.size:
-                chosen = _most_energetic(wide, solve(wide), order)
-                if chosen.size:
-                    cands.append(candidate(chosen, refl_wide, edge_wide))
-        if not cands:
-            continue
-        cand = max(cands, key=lambda c: c.r2_k)
-        if cand.converged:
-            return cand
-        if best is None or _score(cand) < _score(best):
-            best = cand
+        free, with_edge = pencil_candidates(order)
+        if free:
+            cand = max(free, key=lambda c: c.r2_k)
+            if cand.converged:
+                return cand
+            if best is None or _score(cand) < _score(best):
+                best = cand
+        if with_edge:
+            # (only built when edge_fallback is on)
+            cand = max(with_edge, key=lambda c: c.r2_k)
+            if cand.converged and fallback is None:
+                fallback = cand
+            if best_edge is None or _score(cand) < _score(best_edge):
+                best_edge = cand
+    if fallback is not None:
+        return fallback
+    best = best if best is not None else best_edge
     if best is None:
         raise FitError("matrix pencil found no stable pole for this impulse response")
     return best
@@ -392,8 +421,15 @@ def fit_radiation(
         ``"matrix_pencil"`` (the only method).
     skip_threshold
         Off-diagonal pairs with ``peak |K_ij| < skip_threshold * sqrt(peak |K_ii| peak |K_jj|)``
-        and diagonal pairs below ``skip_threshold`` of the largest diagonal of the same kind
-        (translation / rotation) are not fitted (no states).
+        are not fitted (no states), nor diagonal pairs below ``min(skip_threshold, 1e-3)`` of
+        the largest diagonal of the same kind (translation / rotation), nor the couplings of a
+        skipped diagonal. The default 5e-2 drops BEM noise: couplings that vanish by symmetry
+        come out of panel codes at 0.1-2 % (the example buoy's Capytaine data: surge-heave
+        0.6 %, heave-pitch 0.4 %, heave-roll 1.7 %), and fitting that noise costs ~10 lightly
+        damped poles per pair; physical couplings are of order 10-100 % (surge-pitch 30-90 %,
+        RM3 float-spar 50-120 %). Pass a smaller value (e.g. 1e-3) to keep weak real couplings.
+        ``report.coupling_ratio`` gives the ratio per pair, ``attrs["skipped_pairs"]`` why each
+        pair was skipped.
     enforce_passivity
         Correct a non-passive model by a minimal residue perturbation (FitError if that
         fails); with False, a non-passive model is returned with a PassivityWarning.
@@ -407,9 +443,16 @@ def fit_radiation(
     RadiationFit
         With ``report``: Dataset over (influenced_dof, radiating_dof) of ``order``, ``r2_K``,
         ``r2_B``, ``r2_A``, ``stable``, ``passive``, ``skipped``, ``converged``,
-        ``reflected_poles``, ``t_fit`` (s, length of the fitted K window); attrs ``n_states``,
+        ``reflected_poles``, ``t_fit`` (s, length of the fitted K window), ``coupling_ratio``,
+        ``edge_poles`` (band-edge poles dropped, :func:`band_edge_poles`); attrs ``n_states``,
         ``passivity_margin``, ``passivity_iterations``, ``fit_time`` (s), ``tolerance``,
-        ``dt`` (s), ``damping_asymmetry_max``, ``irf_report`` (what was done to the data).
+        ``dt`` (s), ``damping_asymmetry_max``, ``irf_report`` (what was done to the data),
+        ``skip_threshold``, ``skipped_pairs`` (text: each skipped pair and why).
+
+    Raises
+    ------
+    FitError
+        A bad argument (the message names it), or a model that stays non-passive.
     """
     start_clock = time.perf_counter()
     if not isinstance(hydro, xr.Dataset) or any(
@@ -525,14 +568,18 @@ def fit_radiation(
     if iterations:
         met_before = {p for p, f in fits.items() if f.converged}
         _rescore(fits, model, k_all, dt, w, b_all, a_all, tolerance)
-        # pairs that met the tolerance before the passivity correction but not after: one more
-        # round with a 10x tighter fit tolerance (higher order leaves room for the correction)
+        # pairs that met the tolerance before the passivity correction but not after: refit
+        # with a 10x tighter fit tolerance (higher order leaves room for the correction)
         lost = [p for p in met_before if not fits[p].converged and fits[p].order < max_order]
-        if lost:
+        # first without band-edge poles; pairs still short after that may use them
+        for allow_edge in (False, True):
+            if not lost:
+                break
             for i, j in lost:
                 fits[(i, j)] = fit_pair(
                     k_all[:windows[(i, j)], i, j], dt, w, b_all[:, i, j], a_all[:, i, j],
                     tolerance=tolerance / 10, max_order=max_order, refit=refit, w_max=w_max,
+                    edge_fallback=allow_edge,
                 )
             model = assemble(dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
             more = 0
@@ -540,6 +587,7 @@ def fit_radiation(
                 model, more = make_passive(model)
             iterations += more
             _rescore(fits, model, k_all, dt, w, b_all, a_all, tolerance)
+            lost = [p for p in lost if not fits[p].converged]
     not_met = [f"{dofs[i]}/{dofs[j]} (1 - R2 of K {1 - f.r2_k:.2g})"
                for (i, j), f in fits.items() if not f.converged]
     if not_met:

@@ -657,4 +657,13 @@ def report_table(report: xr.Dataset) -> str:
         f"{corrected}; tolerance {at.get('tolerance', float('nan')):g} (1 - R2); "
         f"fit time {at.get('fit_time', float('nan')):.3f} s"
     )
+    # couplings skipped as noise (pairs skipped with a negligible diagonal are not listed)
+    noise = [n for n in str(at.get("skipped_pairs", "")).split("; ") if "(coupling" in n]
+    if noise:
+        lines.append("couplings skipped as noise (peak |K_ij| / sqrt(peak K_ii K_jj) below "
+                     f"skip_threshold): {', '.join(noise)}")
+    if "edge_poles" in report:
+        n_edge = int(np.triu(report["edge_poles"].values).sum())
+        if n_edge:
+            lines.append(f"band-edge poles dropped (truncation ringing near w_max): {n_edge}")
     return "\n".join(lines)
