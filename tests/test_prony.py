@@ -156,11 +156,27 @@ def test_truncated_data_leave_no_ringing_poles():
     hydro = synthetic_hydro(np.linspace(0.02, 2.5, 150), {(2, 2): (p, r)})
     fit = fit_radiation(hydro, dofs=["b.heave"], tail="none")
     rep = fit.report
-    assert int(rep["edge_poles"][0, 0]) > 0
+    assert int(rep["edge_poles"][0, 0]) > 0 and int(rep["edge_poles_kept"][0, 0]) == 0
     assert not np.any(band_edge_poles(fit.eigenvalues(), 2.5))
     assert bool(rep["converged"][0, 0]) and fit.is_passive
     lam = fit.eigenvalues()
     assert (-lam.real / np.abs(lam)).min() > 0.1
+
+
+def test_a_resolved_resonance_at_the_band_edge_is_kept():
+    """A narrow resonance at 0.95 w_max that the data resolve: no fit without it meets the
+    tolerance, so the fallback keeps it (and says so)."""
+    p, r = physical_kernel()
+    pn = np.array([-0.2 + 9.5j, -0.2 - 9.5j])
+    rn = np.array([2e3 + 0j, 2e3 - 0j])
+    w = np.linspace(0.02, 10.0, 1000)
+    hydro = synthetic_hydro(w, {(2, 2): (np.concatenate([p, pn]), np.concatenate([r, rn]))})
+    fit = fit_radiation(hydro, dofs=["b.heave"], tolerance=1e-4, max_order=10)
+    rep = fit.report
+    assert bool(rep["converged"][0, 0])
+    assert int(rep["edge_poles_kept"][0, 0]) == 2
+    lam = fit.eigenvalues()
+    assert np.min(np.abs(lam - pn[0])) < 0.05
 
 
 def test_joint_refit_matches_time_and_frequency_data():

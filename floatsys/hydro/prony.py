@@ -444,7 +444,8 @@ def fit_radiation(
         With ``report``: Dataset over (influenced_dof, radiating_dof) of ``order``, ``r2_K``,
         ``r2_B``, ``r2_A``, ``stable``, ``passive``, ``skipped``, ``converged``,
         ``reflected_poles``, ``t_fit`` (s, length of the fitted K window), ``coupling_ratio``,
-        ``edge_poles`` (band-edge poles dropped, :func:`band_edge_poles`); attrs ``n_states``,
+        ``edge_poles`` (band-edge poles dropped, :func:`band_edge_poles`), ``edge_poles_kept``
+        (those kept because no fit without them met the tolerance); attrs ``n_states``,
         ``passivity_margin``, ``passivity_iterations``, ``fit_time`` (s), ``tolerance``,
         ``dt`` (s), ``damping_asymmetry_max``, ``irf_report`` (what was done to the data),
         ``skip_threshold``, ``skipped_pairs`` (text: each skipped pair and why).
@@ -606,6 +607,10 @@ def fit_radiation(
         [[fits[(min(a, b), max(a, b))].edge_poles if (min(a, b), max(a, b)) in fits else 0
           for b in range(nd)] for a in range(nd)]),
         {"long_name": "band-edge poles dropped (truncation ringing near w_max)"})
+    report["edge_poles_kept"] = (("influenced_dof", "radiating_dof"), np.array(
+        [[int(band_edge_poles(fits[(min(a, b), max(a, b))].poles, w_max).sum())
+          if (min(a, b), max(a, b)) in fits else 0 for b in range(nd)] for a in range(nd)]),
+        {"long_name": "band-edge poles in the fit (no fit without them met the tolerance)"})
     report.attrs["skip_threshold"] = skip_threshold
     report.attrs["skipped_pairs"] = "; ".join(skip_notes)
     report["t_fit"] = (("influenced_dof", "radiating_dof"),

@@ -664,6 +664,9 @@ def report_table(report: xr.Dataset) -> str:
                      f"skip_threshold): {', '.join(noise)}")
     if "edge_poles" in report:
         n_edge = int(np.triu(report["edge_poles"].values).sum())
-        if n_edge:
-            lines.append(f"band-edge poles dropped (truncation ringing near w_max): {n_edge}")
+        kept = (int(np.triu(report["edge_poles_kept"].values).sum())
+                if "edge_poles_kept" in report else 0)
+        if n_edge or kept:
+            lines.append(f"band-edge poles dropped (truncation ringing near w_max): {n_edge}; "
+                         f"kept where the tolerance needs them: {kept}")
     return "\n".join(lines)
