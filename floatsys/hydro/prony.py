@@ -572,15 +572,20 @@ def fit_radiation(
         # pairs that met the tolerance before the passivity correction but not after: refit
         # with a 10x tighter fit tolerance (higher order leaves room for the correction)
         lost = [p for p in met_before if not fits[p].converged and fits[p].order < max_order]
-        # first without band-edge poles; pairs still short after that may use them
-        for allow_edge in (False, True):
+        # first without band-edge poles (unless the pair needed them already); pairs still
+        # short after that may use them
+        needs_edge = {p for p in lost if np.any(band_edge_poles(fits[p].poles, w_max))}
+        for second in (False, True):
+            if second:
+                lost = [p for p in lost if p not in needs_edge]
+                needs_edge = set(lost)
             if not lost:
                 break
             for i, j in lost:
                 fits[(i, j)] = fit_pair(
                     k_all[:windows[(i, j)], i, j], dt, w, b_all[:, i, j], a_all[:, i, j],
                     tolerance=tolerance / 10, max_order=max_order, refit=refit, w_max=w_max,
-                    edge_fallback=allow_edge,
+                    edge_fallback=(i, j) in needs_edge,
                 )
             model = assemble(dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
             more = 0
