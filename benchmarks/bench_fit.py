@@ -11,6 +11,27 @@ file excluded), the slowest and fastest pole (|p|, rad/s) and the smallest dampi
 adaptive solvers). Cases whose file is absent are listed as skipped. ``--dofs`` restricts
 every case to the DOFs with those names (e.g. ``surge heave pitch``, as models/single_body.py).
 
+Measured (2026-12-13, shared 2-core machine, so fit times vary by ~2x; "before" is commit
+08b09d1, "after" adds the noise-coupling skip at 5e-2 and the band-edge pole rule):
+
+    case                   states  min R2_K  passivity  fit s  |p| min..max  zeta min
+    OES sphere   before        36   0.99944   1.10e-09   0.13   0.95..3.57     0.463
+                 after         36   0.99944   1.10e-09   0.22   0.95..3.57     0.463
+    RM3 12 DOF   before       171   0.99910  -2.29e-11   0.74   0.34..5.38     0.076
+                 after        171   0.99910  -1.97e-11   1.46   0.34..5.38     0.076
+    IEA-15 semi  before        96   0.99143  -1.07e-16   0.25   0.49..4.65     0.0031
+                 after         95   0.99143  -1.07e-16   0.25   0.41..1.83     0.0124
+    buoy 6 DOF   before       198  -1.31822  -5.06e-12   2.11   2.24..22.6     0.0023
+                 after         60   0.99844   7.14e-10   0.23   2.24..11.1     0.0058
+    buoy s/h/p   before        72  -0.02149   1.32e-08   0.21   2.24..13.0     0.0023
+                 after         30   0.99943   7.14e-10   0.15   2.24..11.1     0.250
+
+(buoy s/h/p: ``--dofs surge heave pitch``, the DOFs of models/single_body.py; its negative
+R2 before came from fitting the 0.4-0.6 % noise couplings surge-heave and heave-pitch. The
+6-DOF buoy's remaining light poles, 9.3-9.4 rad/s in sway-roll, come from the roll data, whose
+damping is negative by up to 35 % of its peak. RM3 keeps its 5.36 rad/s pole pair in two
+float-spar couplings because no fit without it meets the tolerance.)
+
 BLAS runs single-threaded unless OPENBLAS_NUM_THREADS / OMP_NUM_THREADS are set: the fit is a
 sequence of small dense problems, and on a shared, loaded machine OpenBLAS threads contend
 (measured here, load ~6 on 2 cores: IEA-15 0.2 s single-threaded vs 3.3 s with the default
