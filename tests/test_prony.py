@@ -122,7 +122,8 @@ def test_noise_couplings_are_skipped_and_real_ones_kept():
         (0, 2): (p, 0.02 * r),  # BEM-noise-level coupling, 2 %
     }
     hydro = synthetic_hydro(np.linspace(0.02, 30, 1500), pairs)
-    rep = fit_radiation(hydro, tolerance=1e-4).report
+    fit = fit_radiation(hydro, tolerance=1e-4)
+    rep = fit.report
 
     def skipped(a: str, b: str) -> bool:
         return bool(rep["skipped"].sel(influenced_dof=f"b.{a}", radiating_dof=f"b.{b}"))
@@ -135,6 +136,7 @@ def test_noise_couplings_are_skipped_and_real_ones_kept():
     # peak |K_13| / sqrt(peak K_11 peak K_33), up to the sampling of the fit grid
     assert ratio == pytest.approx(0.02 * k33 / np.sqrt(k11 * k33), rel=0.05)
     assert "b.surge/b.heave (coupling" in rep.attrs["skipped_pairs"]
+    assert f"b.surge/b.heave {ratio:.2g}" in fit.report_table()
     # a lower threshold fits the small coupling too
     low = fit_radiation(hydro, tolerance=1e-4, skip_threshold=1e-3).report
     assert not bool(low["skipped"].sel(influenced_dof="b.surge", radiating_dof="b.heave"))

@@ -657,11 +657,18 @@ def report_table(report: xr.Dataset) -> str:
         f"{corrected}; tolerance {at.get('tolerance', float('nan')):g} (1 - R2); "
         f"fit time {at.get('fit_time', float('nan')):.3f} s"
     )
-    # couplings skipped as noise (pairs skipped with a negligible diagonal are not listed)
-    noise = [n for n in str(at.get("skipped_pairs", "")).split("; ") if "(coupling" in n]
-    if noise:
-        lines.append("couplings skipped as noise (peak |K_ij| / sqrt(peak K_ii K_jj) below "
-                     f"skip_threshold): {', '.join(noise)}")
+    if "coupling_ratio" in report:
+        # couplings skipped as noise (fitted diagonals); the ones above 1e-3 are named
+        skip, ratio = report["skipped"].values, report["coupling_ratio"].values
+        noise = [(a, b) for a in range(len(dofs_i)) for b in range(a + 1, len(dofs_j))
+                 if skip[a, b] and not skip[a, a] and not skip[b, b]]
+        named = [f"{dofs_i[a]}/{dofs_j[b]} {ratio[a, b]:.2g}" for a, b in noise
+                 if ratio[a, b] >= 1e-3]
+        if noise:
+            lines.append(
+                f"couplings skipped as noise (peak |K_ij| / sqrt(peak K_ii K_jj) < "
+                f"{at.get('skip_threshold', float('nan')):g}): {len(noise)}"
+                + (f"; above 1e-3: {', '.join(named)}" if named else ""))
     if "edge_poles" in report:
         n_edge = int(np.triu(report["edge_poles"].values).sum())
         kept = (int(np.triu(report["edge_poles_kept"].values).sum())
