@@ -2,10 +2,13 @@
 
 Cases: the single-body and two-body examples (600 s regular wave) and a 3-hour sea state for
 one body (regular, and irregular with 300 components). Paths: cvodes (BDF, the default),
-cvodes with Adams, idas, rk4 (fixed step, mapaccum chunks) and the convolution reference
-(RK4 + direct memory integral). All at dt = 0.1 s, outputs "motions" (positions, velocities,
-accelerations, eta) unless the path name says "all outputs". Model building and the radiation
-fit are done before timing (they are cached per system); the times are ``simulate`` calls.
+cvodes with Adams, idas, rk4 (fixed step, mapaccum chunks), native (RK4 in the FMU's compiled
+C core, one call per run) and the convolution reference (RK4 + direct memory integral). All at
+dt = 0.1 s, outputs "motions" (positions, velocities, accelerations, eta) unless the path name
+says "all outputs". Model building and the radiation
+fit, and the native C core, are built before timing (they are cached per system; the build
+times are printed with the case); the times are ``simulate`` calls, which include building the
+run's wave tables (excitation and eta tabulated in time for waves of >= 4 components).
 
 Accuracy column: RMS over the run of (heave - heave of the convolution path) divided by the
 RMS heave of the convolution path, for the first body ("matched accuracy": state space and
@@ -47,6 +50,7 @@ PATHS: list[tuple[str, dict[str, Any]]] = [
     ("idas", {"solver": "idas"}),
     ("rk4", {"solver": "rk4"}),
     ("rk4 jit", {"solver": "rk4", "solver_options": {"jit": True}}),
+    ("native (C core rk4)", {"solver": "native"}),
     ("convolution", {"radiation": "convolution"}),
 ]
 
@@ -104,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dt", type=float, default=0.1)
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    from floatsys.simulate import simulate
+    from floatsys.simulate import _native_model, simulate
 
     scale = 0.1 if args.quick else 1.0
     rows = []
@@ -114,6 +118,10 @@ def main(argv: list[str] | None = None) -> int:
         system.model("state_space")
         system.model("external")
         t_build = time.perf_counter() - t_build
+        # the compiled core is built once per system (like the model); its build is not timed
+        t_native = time.perf_counter()
+        _native_model(system)
+        t_native = time.perf_counter() - t_native
         x0 = getattr(system, "run_defaults", {}).get("x0")
         results = {}
         for name, opts in PATHS:
@@ -130,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append((case, name, wall, tf / wall, float(np.abs(heave).max()),
                          100 * _rms(heave - ref) / max(_rms(ref), 1e-300), conv_wall / wall,
                          ds.attrs.get("stats_nsteps", ds.attrs.get("stats_n_steps", "")),
-                         t_build))
+                         t_build, t_native))
 
     print(f"floatsys simulate benchmark (dt = {args.dt:g} s, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
@@ -139,11 +147,11 @@ def main(argv: list[str] | None = None) -> int:
     print(head)
     print("-" * len(head))
     last = None
-    for case, name, wall, rtf, hmax, err, speed, steps, t_build in rows:
+    for case, name, wall, rtf, hmax, err, speed, steps, t_build, t_native in rows:
         if case != last:
             if last is not None:
                 print()
-            label = f"{case} (build {t_build:.2f} s)"
+            label = f"{case} (build {t_build:.2f} s, C core {t_native:.1f} s)"
         else:
             label = ""
         last = case

@@ -311,8 +311,10 @@ _BLOCK = 512
 def table_step(omega: np.ndarray, weights: np.ndarray, tol: float = TABLE_TOLERANCE) -> float:
     """Grid step (s) of a time table of ``sum_i Re(c_i e^{i w_i t})`` for a relative error ``tol``.
 
-    The error of each component is ``TABLE_ERROR_CONSTANT (w_i dt)^3 |c_i|``; their sum over the
-    components, relative to ``sum_i |c_i|``, is held below ``tol`` for every channel.
+    The error of each component is about ``TABLE_ERROR_CONSTANT (w_i dt)^3 |c_i|``. With
+    random phases, errors and signal both add in quadrature, so the ratio of their RMS,
+    ``C sqrt(sum (|c_i| (w_i dt)^3)^2) / sqrt(sum |c_i|^2)``, is held below ``tol`` for every
+    channel (for one component: its error relative to its amplitude).
 
     Parameters
     ----------
@@ -324,14 +326,14 @@ def table_step(omega: np.ndarray, weights: np.ndarray, tol: float = TABLE_TOLERA
         Relative error target.
     """
     w = np.abs(np.asarray(omega, dtype=float))
-    a = np.abs(np.asarray(weights, dtype=float)).reshape(w.size, -1)
-    total = a.sum(axis=0)
+    a2 = np.abs(np.asarray(weights, dtype=float)).reshape(w.size, -1) ** 2
+    total = a2.sum(axis=0)
     keep = total > 0
     if w.size == 0 or not np.any(keep) or w.max() == 0:
         return math.inf
-    # (w dt)^3 weighted mean per channel: dt = (tol / C / <w^3>)^(1/3)
-    w3 = (a[:, keep] * w[:, None] ** 3).sum(axis=0) / total[keep]
-    return float((tol / TABLE_ERROR_CONSTANT / w3.max()) ** (1.0 / 3.0))
+    # RMS-weighted w^6 per channel: dt = (tol / C)^(1/3) / <w^6>^(1/6)
+    w6 = (a2[:, keep] * w[:, None] ** 6).sum(axis=0) / total[keep]
+    return float((tol / TABLE_ERROR_CONSTANT) ** (1.0 / 3.0) / w6.max() ** (1.0 / 6.0))
 
 
 def sum_components(omega: np.ndarray, coeffs: np.ndarray, t: np.ndarray) -> np.ndarray:

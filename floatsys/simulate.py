@@ -16,6 +16,12 @@ Solvers (all integrate the same ODE, ``system.model("state_space")``):
     Fixed-step classical RK4 at the output step ``dt`` (the reference ``Solve_RK4``), compiled
     in chunks with ``Function.mapaccum``: the fastest path.
 
+``native``
+    Fixed-step RK4 in the FMU's compiled C core (:class:`floatsys.fmu.native.NativeModel`,
+    the same generated code as ``export_fmu``), one C call per run: the fastest path. The
+    library is built on first use per system (a C compiler is needed; seconds) in a temporary
+    folder and reused by later runs of that system with any parameters.
+
 ``radiation="convolution"`` integrates ``system.model("external")`` with RK4 and the direct
 memory convolution (the reference ``Mem_Radiation``); it is the slow reference.
 """
@@ -35,7 +41,7 @@ from floatsys.errors import FloatsysError, ModelError
 from floatsys.results import build_results, classify_output
 from floatsys.solvers import Problem
 
-SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4")
+SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "native")
 RADIATION_METHODS: tuple[str, ...] = ("state_space", "convolution")
 #: Default relative tolerance of the adaptive solvers: far below the radiation-fit error
 #: (~1e-3 relative), so the solver is never the accuracy bottleneck.
@@ -392,6 +398,9 @@ def simulate(
     atol = _positive("atol", atol)
     opts = dict(_mapping("solver_options", solver_options))
 
+    if solver == "native":
+        return _simulate_native(system, t, radiation=radiation, x0=x0, parameters=parameters,
+                                inputs=inputs, outputs=outputs, opts=opts, wall0=wall0)
     # the wave terms are tabulated in time unless the run changes a wave parameter (the
     # tabulated model has them at their defaults)
     params = _mapping("parameters", parameters)
@@ -471,6 +480,81 @@ def simulate(
     attrs["stats"] = dict(problem.stats)
     return build_results(t, names, [model.outputs[i].unit for i in rows], evaluator.values,
                          attrs)
+
+
+#: Compiled cores by system (built once per system, see ``solver="native"``).
+_NATIVE: Any = None
+
+
+def _native_model(system: Any) -> Any:
+    import tempfile
+    import weakref
+
+    from floatsys.fmu.native import NativeModel
+    from floatsys.solvers import jit_directory
+
+    global _NATIVE
+    if _NATIVE is None:
+        _NATIVE = weakref.WeakKeyDictionary()
+    if system not in _NATIVE:
+        folder = tempfile.mkdtemp(prefix="native_", dir=jit_directory())
+        _NATIVE[system] = NativeModel(system, build_dir=folder)
+    return _NATIVE[system]
+
+
+def _simulate_native(system: Any, t: np.ndarray, *, radiation: str, x0: Any, parameters: Any,
+                     inputs: Any, outputs: Any, opts: dict[str, Any],
+                     wall0: float) -> xr.Dataset:
+    """``solver="native"``: RK4 in the FMU's compiled core (one C call)."""
+    if radiation != "state_space":
+        raise ModelError("the native core integrates the state-space model only",
+                         owner="simulate", field="radiation")
+    unknown = set(opts) - {"substeps"}
+    if unknown:
+        raise ModelError(f"native accepts substeps, not {sorted(unknown)}", owner="simulate",
+                         field="solver_options")
+    substeps = opts.get("substeps", 1)
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
+        raise ModelError(f"substeps must be a positive integer, got {substeps!r}",
+                         owner="simulate", field="solver_options")
+    model = system.model("state_space")
+    dt = float(t[1] - t[0])
+    u = input_matrix(model, t, inputs)
+    p = _parameter_vector(model, parameters)
+    x = _initial_state(model, x0)
+    rows = select_outputs(model, outputs)
+    names = [model.outputs[i].name for i in rows]
+    native = _native_model(system)
+    wall_build = _time.perf_counter()
+    native.x0 = x
+    used = {s.name: p[i] for i, s in enumerate(model.parameters) if p[i] != model.p0[i]}
+    held = {s.name: u[i, :-1] for i, s in enumerate(model.inputs) if np.any(u[i] != 0)}
+    from floatsys.errors import SimulationError
+
+    try:
+        _, values = native.run(tf=float(t[-1]), dt=dt, parameters=used, inputs=held or None,
+                               outputs=names, solver="rk4", rk4_step=dt / int(substeps))
+    except SimulationError:
+        raise
+    except (RuntimeError, ValueError) as exc:
+        raise SimulationError(f"native: {exc}") from exc
+    y = np.array([values[n] for n in names])
+    wall = _time.perf_counter() - wall0
+    _check_finite(y, t, names, "native")
+    from floatsys import __version__
+
+    attrs: dict[str, Any] = {
+        "model": str(getattr(system, "name", type(system).__name__)), "solver": "native",
+        "radiation": radiation, "tf": float(t[-1]), "dt": dt, "wall_time_s": wall,
+        "build_time_s": wall_build - wall0, "n_output_times": t.size,
+        "floatsys_version": __version__,
+        "stats": {"n_steps": int(native.stats.get("accepted", 0)),
+                  "nfevals": int(native.stats.get("ode_evaluations", 0)),
+                  "substeps": int(substeps)},
+    }
+    if opts:
+        attrs["solver_options"] = repr(opts)
+    return build_results(t, names, [model.outputs[i].unit for i in rows], y, attrs)
 
 
 def _wave_components(system: Any) -> int:

@@ -922,9 +922,7 @@ class System:
             # X is relative to the wave at the global origin with the body where the BEM run
             # put it; a body placed elsewhere sees the wave shifted by its horizontal offset
             dx, dy = b.x0[:2] - origins[b.name][:2]
-            if self.excitation == "superposition" and bld.tables is not None:
-                f = bld.tables[f"{b.name}.excitation"]
-            elif self.excitation == "superposition":
+            if self.excitation == "superposition":
                 omega, amp, phase, beta, k = comps
                 if dx or dy:
                     phase = phase - k * (dx * ca.cos(beta) + dy * ca.sin(beta))
@@ -932,6 +930,12 @@ class System:
                 f = excitation_superposition(bld.t, (omega, amp, phase, beta, k),
                                              sym_wave.ramp(bld.t), w_grid, b_grid, xdata,
                                              b.name)
+                if bld.tables is not None:
+                    # tabulated for the DOFs with states; the others (outputs only, not in
+                    # the ODE) keep the exact sum
+                    chan = bld.tables["_channels"]
+                    f = ca.vertcat(*[chan.get(f"{b.name}.excitation.{d}", f[i])
+                                     for i, d in enumerate(DOF_NAMES)])
             else:
                 f = self._excitation_irf(bld.t, labels, (float(dx), float(dy)))
             bld.forces[b.name]["excitation"] = f
@@ -989,9 +993,9 @@ class System:
         """The wave terms as sums of components: ``F_j(t) = ramp(t) Re(sum_i c_ij e^{i w_i t})``.
 
         Channels (wave parameters at their defaults): ``"eta"`` (elevation at the origin, m)
-        and ``"<body>.excitation.<dof>"`` (superposition excitation, N or N m) for each hydro
-        body. Channels that are zero for every component are left out. The drag kinematics
-        are not tabulated: they depend on where the body has moved to.
+        and ``"<body>.excitation.<dof>"`` (superposition excitation, N or N m) for each DOF
+        with states of each hydro body. Channels that are zero for every component are left
+        out. The drag kinematics are not tabulated: they depend on where the body has moved.
 
         Returns
         -------
@@ -1018,18 +1022,28 @@ class System:
                 dx, dy = b.x0[:2] - origins[b.name][:2]
                 shift = np.exp(-1j * c.wavenumber * (dx * cb + dy * sb))
                 for j, d in enumerate(DOF_NAMES):
-                    names.append(f"{b.name}.excitation.{d}")
-                    cols.append(base * shift * x[:, j])
+                    if d in b.free_dofs:
+                        names.append(f"{b.name}.excitation.{d}")
+                        cols.append(base * shift * x[:, j])
         coeffs = np.stack(cols, axis=1) if omega.size else np.zeros((0, len(cols)), complex)
         keep = [j for j in range(len(names)) if j == 0 or np.any(np.abs(coeffs[:, j]) > 0)]
         return omega, [names[j] for j in keep], coeffs[:, keep]
 
-    def wave_tables(self, horizon: float,
-                    tol: float = TABLE_TOLERANCE) -> tuple[float, list[str], np.ndarray]:
-        """The channels of :meth:`wave_table_channels` sampled on ``[0, horizon]`` (numpy).
+    def wave_tables(self, horizon: float, tol: float = TABLE_TOLERANCE,
+                    channels: Sequence[str] | None = None) -> tuple[float, list[str], np.ndarray]:
+        """Channels of :meth:`wave_table_channels` sampled on ``[0, horizon]`` (numpy).
 
         The step follows :func:`floatsys.forces.table_step` for ``tol`` (relative error of
         :func:`floatsys.forces.time_table`), at most ``horizon / 2``.
+
+        Parameters
+        ----------
+        horizon
+            End of the table (s).
+        tol
+            Relative error target.
+        channels
+            Names to keep (default: all).
 
         Returns
         -------
@@ -1037,21 +1051,26 @@ class System:
             Step (s), channel names, values (N, n_channels).
         """
         omega, names, coeffs = self.wave_table_channels()
+        if channels is not None:
+            keep = [j for j, n in enumerate(names) if n in set(channels)]
+            names, coeffs = [names[j] for j in keep], coeffs[:, keep]
         dt = min(table_step(omega, np.abs(coeffs), tol), horizon / 2.0)
         t = dt * np.arange(math.ceil(horizon / dt) + 1)
         values = sum_components(omega, coeffs, t) * self.wave.ramp(t)[:, None]
         return dt, names, values
 
     def _table_expressions(self, t: Any, horizon: float) -> dict[str, Any]:
-        dt, names, values = self.wave_tables(horizon)
-        expr = time_table(f"{self.name}_wave_table", dt, values, t)
-        chan = {n: expr[j] for j, n in enumerate(names)}
-        out: dict[str, Any] = {"eta": chan["eta"], "_channels": chan}
-        for b in self.bodies:
-            if b.hydro_body is not None:
-                out[f"{b.name}.excitation"] = ca.vertcat(*[
-                    chan.get(f"{b.name}.excitation.{d}", ca.SX(0.0)) for d in DOF_NAMES])
-        return out
+        # two tables: the forces (in the ODE) and eta (an output only, with no high-frequency
+        # roll-off, so it needs the finer step)
+        _, names, _ = self.wave_table_channels()
+        chan: dict[str, Any] = {}
+        for label, group in (("forces", [n for n in names if n != "eta"]), ("eta", ["eta"])):
+            if not group:
+                continue
+            dt, got, values = self.wave_tables(horizon, channels=group)
+            expr = time_table(f"wave_table_{label}", dt, values, t)
+            chan.update({n: expr[j] for j, n in enumerate(got)})
+        return {"eta": chan["eta"], "_channels": chan}
 
     def _connections(self, bld: _Build) -> None:
         def state(name: str | None) -> dict[str, Any] | None:

@@ -236,3 +236,41 @@ def test_rk4_substeps_equal_a_finer_grid(sphere):
     with pytest.raises(ModelError) as err:
         simulate(sphere, tf=1.0, dt=0.1, solver="rk4", solver_options={"substeps": 0})
     assert err.value.field == "substeps"
+
+
+@pytest.mark.skipif(not any(__import__("shutil").which(c) for c in ("cc", "gcc", "clang")),
+                    reason="no C compiler for the native core")
+def test_native_core_equals_rk4(sphere):
+    """solver='native' (the FMU's compiled RK4) gives the CasADi rk4 numbers, with parameters
+    and held inputs."""
+    t = time_grid(20.0, 0.1)
+    common = {"tf": 20.0, "dt": 0.1, "outputs": ["sphere.heave", "sphere.heave_velocity"],
+              "parameters": {"wave.amplitude": 0.3},
+              "inputs": {"sphere.heave.force_input": np.where(t >= 5.0, 1e5, 0.0)},
+              "x0": {"sphere.heave": 0.1}}
+    native = simulate(sphere, solver="native", **common)
+    rk4 = simulate(sphere, solver="rk4", **common)
+    scale = np.abs(_heave(rk4)).max()
+    assert np.abs(_heave(native) - _heave(rk4)).max() < 1e-10 * scale
+    assert native.attrs["solver"] == "native"
+    with pytest.raises(ModelError) as err:
+        simulate(sphere, tf=1.0, dt=0.1, solver="native", solver_options={"jit": True})
+    assert err.value.field == "solver_options"
+
+
+def test_tabulated_and_exact_wave_terms_give_the_same_run(sphere):
+    """A 20-component sea: the default run (tables) and a run with a wave parameter set (the
+    exact sums) agree to the table tolerance."""
+    from floatsys.system import System
+    from floatsys.waves import IrregularWave
+
+    wave = IrregularWave(Hs=1.0, Tp=8.0, n_components=20, seed=3)
+    system = System(sphere.bodies, hydro=sphere.hydro, wave=wave,
+                    radiation_fit=sphere.model().radiation_fit)
+    table = simulate(system, tf=100.0, dt=0.1, outputs="motions")
+    exact = simulate(system, tf=100.0, dt=0.1, outputs="motions",
+                     parameters={"wave.Hs": 1.0})
+    scale = np.abs(_heave(exact)).max()
+    assert np.abs(_heave(table) - _heave(exact)).max() < 3e-4 * scale
+    eta = table["eta"].values
+    assert np.abs(eta - exact["eta"].values).max() < 3e-4 * np.abs(eta).max()
