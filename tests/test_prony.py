@@ -314,3 +314,65 @@ def test_example_buoy_heave_order_vs_reference():
     assert 1 - r2[4] < 5 * (1 - 0.9998)
     assert r2[6] >= 0.9998
     assert r2[6] > r2[4]
+
+
+def _buoy_hydro():
+    from conftest import REPO
+
+    path = REPO / "wamit_results" / "buoy" / "buoy.1"
+    if not path.exists():
+        pytest.skip(f"{path} not generated (floatsys bem)")
+    from floatsys.io.dispatch import read_hydro
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_hydro(path, rho=1025.0, g=9.81)
+
+
+def _zero_dc_case(case: str):
+    if case == "buoy":
+        hydro = _buoy_hydro()
+        dofs = [str(d) for d in hydro["influenced_dof"].values
+                if str(d).rsplit(".", 1)[1] in ("surge", "heave", "pitch")]
+    elif case == "rm3":
+        hydro = _read(shared_file(RM3_OUT), 1000.0)
+        dofs = [str(d) for d in hydro["influenced_dof"].values]
+    else:
+        hydro = _read(shared_file(OES_SPHERE_OUT), 1000.0)
+        dofs = [f"sphere.{case}"]
+    return hydro, dofs
+
+
+@pytest.mark.parametrize("case", ["surge", "heave", "pitch", "buoy", "rm3"])
+def test_passivity_correction_keeps_zero_damping_at_zero_frequency(case):
+    """Regression: after the passivity correction Re H(0) = B(0) = int K dt was up to 1 % of
+    the peak damping (sphere surge 3.6e3 N s/m), which damps slow drifts on the state-space
+    path only. It is now an equality of the correction: round-off level of the peak B."""
+    hydro, dofs = _zero_dc_case(case)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitWarning)
+        fit = fit_radiation(hydro, dofs=dofs)
+    assert fit.report.attrs["passivity_iterations"] >= 1  # the correction did run
+    assert fit.is_passive
+    b = hydro["radiation_damping"].sel(influenced_dof=dofs, radiating_dof=dofs).values
+    b_peak = np.sqrt(np.abs(np.einsum("wii->wi", b)).max(axis=0))
+    h0 = fit.frequency_response([0.0])[0].real
+    assert np.all(np.abs(h0) <= 1e-9 * np.outer(b_peak, b_peak))
+
+
+def test_sphere_surge_kernel_integrates_to_zero():
+    """A drift (constant velocity) feels no steady radiation force: int_0^inf K dt = 0, also
+    on the passivity-corrected model's impulse response."""
+    hydro, dofs = _zero_dc_case("surge")
+    fit = fit_radiation(hydro, dofs=dofs)
+    assert fit.report.attrs["passivity_iterations"] >= 1
+    slowest = float(np.abs(fit.eigenvalues().real).min())
+    fastest = float(np.abs(fit.eigenvalues()).max())
+    # until the slowest mode has decayed by e^-40, 40 samples per fastest period (Simpson
+    # error ~ (dt w)^4 / 180 of the integral of |K|)
+    dt = 2 * np.pi / fastest / 40
+    t = np.arange(0.0, 40.0 / slowest + dt, dt)
+    k = fit.impulse_response(t)[:, 0, 0]
+    from scipy.integrate import simpson
+
+    assert abs(simpson(k, x=t)) < 1e-5 * simpson(np.abs(k), x=t)

@@ -117,6 +117,30 @@ def test_passivity_detects_a_non_passive_model_and_enforcement_fixes_it():
     assert np.abs(h_good - re_h).max() < 3 * abs(re_h.min())
 
 
+def _non_passive_zero_dc() -> RadiationFit:
+    """The model of :func:`_non_passive` plus a real pole that makes Re H(0) = int K dt = 0."""
+    p = np.array([-0.3 + 1.0j, -0.3 - 1.0j, -0.2 + 2.5j, -0.2 - 2.5j])
+    r = np.array([1.0e4, 1.0e4, -0.6e3, -0.6e3], dtype=complex)
+    h0 = float((r / -p).sum().real)
+    p, r = np.append(p, -2.0), np.append(r, -2.0 * h0)
+    return assemble(("b.heave",), {(0, 0): (p, r)})
+
+
+def test_enforcement_keeps_the_zero_frequency_damping():
+    """Regression: the residue correction moved B(0) = int K dt off zero (a drift damping)."""
+    bad = _non_passive_zero_dc()
+    peak = float(bad.frequency_response(np.linspace(0.0, 10.0, 2001)).real.max())
+    assert abs(bad.frequency_response([0.0])[0, 0, 0].real) < 1e-12 * peak
+    assert not bad.is_passive
+    good, iterations = enforce_passivity(bad)
+    assert iterations >= 1 and good.is_passive
+    assert abs(good.frequency_response([0.0])[0, 0, 0].real) < 1e-12 * peak
+    # without the equality the same correction does put a damping at w = 0
+    loose, _ = enforce_passivity(bad, keep_dc=False)
+    assert loose.is_passive
+    assert abs(loose.frequency_response([0.0])[0, 0, 0].real) > 1e-3 * peak
+
+
 def test_enforcement_failure_raises_with_the_violation():
     with pytest.raises(FitError, match="not passive after 0 correction iterations"):
         enforce_passivity(_non_passive(), max_iter=0)

@@ -409,7 +409,7 @@ def assemble(
 
 
 def enforce_passivity(
-    fit: RadiationFit, *, max_iter: int = 50, overshoot: float = 0.1
+    fit: RadiationFit, *, max_iter: int = 50, overshoot: float = 0.1, keep_dc: bool = True
 ) -> tuple[RadiationFit, int]:
     """Make a block-structured fit passive by the smallest residue (C) perturbation.
 
@@ -421,6 +421,22 @@ def enforce_passivity(
     ``sum_pairs ||dK_ij||^2_L2 / (||K_ii||_L2 ||K_jj||_L2)`` subject to them (the L2 norms are
     exact through each block's controllability Gramian), a least-distance problem solved by
     NNLS. Poles are kept.
+
+    With ``keep_dc`` (default), the perturbation also satisfies the linear equalities
+    ``Re dH_ij(0) = -dC_b A_b^-1 B_b = 0`` per pair: the zero-frequency damping
+    ``B_ij(0) = int_0^inf K_ij dt`` is left as fitted (zero for :func:`fit_radiation`'s
+    fits), otherwise the correction puts a spurious damping on slow drift motions.
+
+    Parameters
+    ----------
+    fit
+        Block-structured model (from :func:`assemble`).
+    max_iter
+        Largest number of linearised correction steps.
+    overshoot
+        Each step aims past zero by this fraction of the violation.
+    keep_dc
+        Keep each pair's ``Re H(0)`` unchanged (see above).
 
     Returns
     -------
@@ -479,6 +495,15 @@ def enforce_passivity(
     for p, blk in rep.items():
         cvec[offsets[p]:offsets[p] + blk.stop - blk.start] = fit.C[blk.influenced,
                                                                    blk.start:blk.stop]
+    # the steps y live in the null space of the zero-frequency rows: Re H_ij(0) = int K_ij dt
+    # stays what the fit made it (B(0) = 0 for fit_radiation), so a slow drift is not damped
+    null_y = np.eye(n_par)
+    if keep_dc:
+        psi0 = psi_of(np.zeros(1))
+        e_dc = np.zeros((len(pairs), n_par))
+        for row, p in enumerate(pairs):
+            e_dc[row, offsets[p]:offsets[p] + psi0[p].shape[1]] = psi0[p][0]
+        null_y = _null_space(e_dc @ q_inv_half)
     groups = _coupled_groups(nd, pairs)
 
     def re_h(psi_w: dict, c: np.ndarray) -> np.ndarray:
@@ -551,8 +576,12 @@ def enforce_passivity(
             # aim past zero by a fraction of the violation itself (scale-free, so a tiny
             # violation far above w_max does not force a large high-frequency correction)
             rhs.append(-(1.0 + overshoot) * lam[bad, 0])
-        cvec = cvec + q_inv_half @ _least_distance(np.vstack(rows) @ q_inv_half,
-                                                   np.concatenate(rhs))
+        g_all = np.vstack(rows) @ q_inv_half @ null_y
+        h_all = np.concatenate(rhs)
+        # rows the equality makes void (w = 0 itself: Re H(0) is fixed) cannot be met by a
+        # step; they are left out (their violation is the fit's own, below round-off there)
+        live = np.linalg.norm(g_all, axis=1) > 1e-12 * max(np.abs(g_all).max(), 1e-300)
+        cvec = cvec + q_inv_half @ null_y @ _least_distance(g_all[live], h_all[live])
     raise FitError(
         f"radiation fit is not passive after {max_iter} correction iterations: H + H^H has a "
         f"negative eigenvalue of {lo_min:.3g} relative to its largest at "
@@ -577,6 +606,16 @@ def _coupled_groups(nd: int, pairs: list[tuple[int, int]]) -> list[np.ndarray]:
     for k in {i for p in pairs for i in p}:
         members.setdefault(root(k), []).append(k)
     return [np.array(sorted(v)) for v in members.values()]
+
+
+def _null_space(e: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of the null space of e (so ||N z|| = ||z||)."""
+    n = e.shape[1]
+    if e.shape[0] == 0:
+        return np.eye(n)
+    _, sv, vh = np.linalg.svd(e, full_matrices=True)
+    rank = int(np.sum(sv > 1e-12 * max(float(sv.max()), 1e-300)))
+    return vh[rank:].T
 
 
 def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
