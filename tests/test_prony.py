@@ -156,7 +156,7 @@ def test_truncated_data_leave_no_ringing_poles():
     and the pencil offers narrow poles at w_max; the fit drops them and still meets 1e-3."""
     p, r = physical_kernel()
     hydro = synthetic_hydro(np.linspace(0.02, 2.5, 150), {(2, 2): (p, r)})
-    fit = fit_radiation(hydro, dofs=["b.heave"], tail="none")
+    fit = fit_radiation(hydro, dofs=["b.heave"], tail="none", tolerance=1e-3)
     rep = fit.report
     assert int(rep["edge_poles"][0, 0]) > 0 and int(rep["edge_poles_kept"][0, 0]) == 0
     assert not np.any(band_edge_poles(fit.eigenvalues(), 2.5))
@@ -256,7 +256,7 @@ def test_rm3_coupling_pairs_are_fitted():
         dofs = [str(d) for d in hydro["influenced_dof"].values
                 if str(d).rsplit(".", 1)[1] in ("surge", "heave", "pitch")]
         assert len(dofs) == 6
-        fit = fit_radiation(hydro, dofs=dofs)
+        fit = fit_radiation(hydro, dofs=dofs, tolerance=1e-3)
     rep = fit.report
     heave = [d for d in fit.dofs if d.endswith("heave")]
     assert not bool(rep["skipped"].sel(influenced_dof=heave[0], radiating_dof=heave[1]))
@@ -350,8 +350,10 @@ def test_passivity_correction_keeps_zero_damping_at_zero_frequency(case):
     path only. It is now an equality of the correction: round-off level of the peak B."""
     hydro, dofs = _zero_dc_case(case)
     with warnings.catch_warnings():
+        # RM3's symmetrised damping is itself non-passive (-3.6 % at 2.96 rad/s): the
+        # correction costs some pairs their R² (FitWarning); 1e-3 keeps the 12-DOF fit fast
         warnings.simplefilter("ignore", FitWarning)
-        fit = fit_radiation(hydro, dofs=dofs)
+        fit = fit_radiation(hydro, dofs=dofs, tolerance=1e-3)
     assert fit.report.attrs["passivity_iterations"] >= 1  # the correction did run
     assert fit.is_passive
     b = hydro["radiation_damping"].sel(influenced_dof=dofs, radiating_dof=dofs).values
@@ -364,7 +366,7 @@ def test_sphere_surge_kernel_integrates_to_zero():
     """A drift (constant velocity) feels no steady radiation force: int_0^inf K dt = 0, also
     on the passivity-corrected model's impulse response."""
     hydro, dofs = _zero_dc_case("surge")
-    fit = fit_radiation(hydro, dofs=dofs)
+    fit = fit_radiation(hydro, dofs=dofs, tolerance=1e-3)
     assert fit.report.attrs["passivity_iterations"] >= 1
     slowest = float(np.abs(fit.eigenvalues().real).min())
     fastest = float(np.abs(fit.eigenvalues()).max())
@@ -376,3 +378,37 @@ def test_sphere_surge_kernel_integrates_to_zero():
     from scipy.integrate import simpson
 
     assert abs(simpson(k, x=t)) < 1e-5 * simpson(np.abs(k), x=t)
+
+
+@pytest.mark.parametrize("dofs, omega", [(("heave",), 1.45), (("surge", "heave", "pitch"), 1.3)])
+def test_default_fit_keeps_the_sphere_rao_within_half_a_percent(dofs, omega):
+    """The default tolerance: the steady-state RAO with the fitted A(w), B(w) (the state-space
+    path's steady state) is within the issue's 0.5 % of the data's RAO near resonance (at
+    1 - R² <= 1e-3 the heave RAO at 1.45 rad/s was 1.6 % off)."""
+    from floatsys.frequency_domain import gravity_stiffness, rao
+
+    hydro = _read(shared_file(OES_SPHERE_OUT), 1000.0)
+    labels = [f"sphere.{d}" for d in dofs]
+    fit = fit_radiation(hydro, dofs=labels)
+    sel = {"influenced_dof": labels, "radiating_dof": labels}
+    grid = hydro["omega"].values
+    w = np.array([grid[np.argmin(np.abs(grid - omega))]])
+    mass = 261.8e3  # kg (OES Task 10); pitch inertia as tests/test_verification_rao.py
+    m = np.diag([mass if d != "pitch" else 2.6e6 for d in dofs])
+    idx = [("surge", "sway", "heave", "roll", "pitch", "yaw").index(d) for d in dofs]
+    c = hydro["hydrostatic_stiffness"].sel(influenced_dof=labels, radiating_dof=labels).values
+    c = c + gravity_stiffness(mass, (0.0, 0.0, 0.0), 9.81)[np.ix_(idx, idx)]
+    if "surge" in dofs:  # a surge spring/damper and a pitch damper (as the verification case)
+        c[0, 0] += 1.0e4
+    pto = np.zeros((1, len(dofs), len(dofs)))
+    if "surge" in dofs:
+        pto[0, 0, 0], pto[0, -1, -1] = 3.0e4, 8.0e5
+    f = hydro["excitation_force"].sel(influenced_dof=labels).isel(wave_direction=0).sel(
+        omega=w).values
+    a_inf = hydro["added_mass_inf"].sel(**sel).values
+    a_data = hydro["added_mass"].sel(**sel).sel(omega=w).values
+    b_data = hydro["radiation_damping"].sel(**sel).sel(omega=w).values
+    k = fit.frequency_response(w)
+    x_data = rao(w, m, a_data, b_data + pto, c, f)
+    x_fit = rao(w, m, a_inf[None] + k.imag / w[:, None, None], k.real + pto, c, f)
+    assert np.all(np.abs(x_fit - x_data) <= 5e-3 * np.abs(x_data)), (x_fit, x_data)

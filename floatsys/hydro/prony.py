@@ -43,6 +43,8 @@ from floatsys.hydro.statespace import (
     enforce_passivity as make_passive,
 )
 
+#: Default ``1 - R²`` of K(t) per pair; see fit_radiation's ``tolerance`` for the measurements.
+DEFAULT_TOLERANCE = 1e-5
 #: |K| envelope below this fraction of the pair's peak ends the automatic fit window.
 DECAY_FRACTION = 1e-3
 #: A pair's block of Re H may dip this far below zero (relative) and count as passive.
@@ -388,7 +390,7 @@ def fit_radiation(
     hydro: xr.Dataset,
     *,
     dofs: Sequence[str] | None = None,
-    tolerance: float = 1e-3,
+    tolerance: float = DEFAULT_TOLERANCE,
     max_order: int = 10,
     t_end: float | None = None,
     dt: float | None = None,
@@ -407,7 +409,21 @@ def fit_radiation(
     dofs
         DOF labels to include (default: all).
     tolerance
-        Required ``1 - R²`` of K(t) per pair (B and A are reported).
+        Required ``1 - R²`` of K(t) per pair (B and A are reported). The default 1e-5 is the
+        loosest of 1e-3, 3e-4, 1e-4, 1e-5 that keeps the steady-state RAO of the fitted model
+        within 0.5 % of the data's (``FrequencyDomainModel.from_system`` with
+        ``radiation="fit"`` vs ``"data"``, i.e. the state-space path's error in steady state)
+        on the OES sphere (heave 0.09 % at 1.45 rad/s; coupled surge/heave/pitch 0.09 %),
+        the example buoy (surge/heave/pitch 0.37 %, worst surge at T = 8 s) and RM3 heave
+        (0.13 %). R² of K is not monotone in the RAO error: the passivity correction can
+        move a pair's A(w), B(w) by more than the fit did (sphere surge/pitch at 1e-4: 1.2 %,
+        RM3 heave at 1e-4: 0.95 %, buoy surge at 3e-4: 1.5 %; at 1e-3 up to 1.6 % on the
+        sphere, 3.6 % on the buoy). Cost at 1e-5 vs 1e-3 (states, fit time on 1 core):
+        sphere heave 5 vs 4, sphere s/h/p 41 vs 39, buoy s/h/p 41 vs 30 (0.2 s), RM3 heave
+        pair 35 vs 17 (0.3 s), IEA-15 6 DOF 98 vs 95 (0.2 s), RM3 all 12 DOFs 303 vs 183
+        (13.5 s vs 2.9 s: its symmetrised damping data are themselves non-passive, -3.6 % at
+        2.96 rad/s, so the correction is large and refits follow; pass 1e-3 when only a
+        rough model is needed).
     max_order
         Largest number of poles per pair.
     t_end
@@ -594,6 +610,14 @@ def fit_radiation(
             iterations += more
             _rescore(fits, model, k_all, dt, w, b_all, a_all, tolerance)
             lost = [p for p in lost if not fits[p].converged]
+    if enforce_passivity and iterations and not model.is_passive:
+        # the correction stops when its own (refined) grid is passive; the check refines
+        # around the new minima and may still find a violation: one more correction round
+        model, more = make_passive(model)
+        iterations += more
+        _rescore(fits, model, k_all, dt, w, b_all, a_all, tolerance)
+        if not model.is_passive:
+            warn_not_passive(model)
     not_met = [f"{dofs[i]}/{dofs[j]} (1 - R2 of K {1 - f.r2_k:.2g})"
                for (i, j), f in fits.items() if not f.converged]
     if not_met:
