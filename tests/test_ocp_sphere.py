@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from floatsys.errors import OCPError
 from floatsys.ocp import OptimalDamping, ReactiveControl, solve
 from tests.conftest import OES_SPHERE_OUT, shared_file
 
@@ -208,3 +209,37 @@ def test_optimal_damping_equals_the_oes_task10_pto_damping(sphere, omega, b_refe
     period = 2 * np.pi / omega
     res = solve(OptimalDamping(_system(sphere, period), window=(0.0, period)), dt=period / 20)
     assert res.attrs["optimal_damping"] == pytest.approx(b_reference, rel=5e-3)
+
+
+def test_constant_damping_in_irregular_waves_is_the_simulated_optimum(sphere) -> None:
+    """Irregular sea (PM, Hs 2 m, Tp 8 s, seeded): start-up from rest, window after the ramp.
+    The OCP's mean power equals floatsys.simulate's at b_opt, and beats b_opt x 0.7 and x 1.4."""
+    import floatsys as fs
+    from floatsys.bodies import Body
+    from floatsys.connections import LinearPTO
+    from floatsys.system import System
+    from floatsys.waves import IrregularWave
+
+    hydro, name, _, fit = sphere
+    wave = IrregularWave(Hs=2.0, Tp=8.0, spectrum="pm", n_components=50, seed=1,
+                         ramp_time=20.0, g=hydro.attrs["g"])
+    system = System([Body("sphere", mass=MASS, hydro_body=name, active_dofs=("heave",))],
+                    hydro=hydro, radiation_fit=fit, wave=wave, ptos=[LinearPTO("pto", "sphere")])
+    window = (40.0, 120.0)
+    with pytest.raises(OCPError, match="periodic"):
+        solve(OptimalDamping(system, window=window, periodic=True))
+    res = solve(OptimalDamping(system, window=window), dt=0.4)
+    assert res.attrs["periodic"] == 0
+    b = res.attrs["optimal_damping"]
+
+    def simulated(damping: float) -> float:
+        sim = fs.simulate(system, tf=window[1], dt=0.05, parameters={"pto.damping": damping},
+                          rtol=1e-9, atol=1e-9)
+        p = sim["pto_power"].sel(pto="pto").sel(time=slice(*window))
+        return float(np.trapezoid(p.values, p["time"].values) / (window[1] - window[0]))
+
+    p_b = simulated(b)
+    # Legendre collocation (d = 3) at h = 0.4 s over the sea's band (w h <= 0.8 at 2 rad/s), the
+    # simulation's trapezoid average at 0.05 s: measured 1e-5 apart
+    assert float(res["objective"]) == pytest.approx(p_b, rel=1e-3)
+    assert p_b > simulated(0.7 * b) and p_b > simulated(1.4 * b)
