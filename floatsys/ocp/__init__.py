@@ -19,6 +19,10 @@ from floatsys.ocp.power import damper_power
 from floatsys.ocp.problem import OptimalDamping, ReactiveControl, state_problem
 from floatsys.ocp.solve import solve
 
+#: ``floatsys.solve_ocp`` at the package level (``solve`` alone would be ambiguous there).
+solve_ocp = solve
+
 __all__ = [
-    "OCPError", "OptimalDamping", "ReactiveControl", "damper_power", "solve", "state_problem",
+    "OCPError", "OptimalDamping", "ReactiveControl", "damper_power", "solve", "solve_ocp",
+    "state_problem",
 ]
