@@ -17,7 +17,7 @@ def test_fit_prints_the_report_and_writes_plot_and_ss(tmp_path, capsys):
     ss = tmp_path / "sphere.ss"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        code = main(["fit", str(path), "--rho", "1000", "--tolerance", "1e-3",
+        code = main(["fit", str(path), "--rho", "1000",
                      "--max-order", "8", "--plot", str(png), "--ss", str(ss)])
     out = capsys.readouterr().out
     assert code == 0
@@ -27,9 +27,9 @@ def test_fit_prints_the_report_and_writes_plot_and_ss(tmp_path, capsys):
     model = read_ss(ss, body_names=["sphere"])
     assert model.is_passive
     # heave K(0) of the written model: 96.70 * rho from the BEMIO reference, within the fit
-    # tolerance (R2_K >= 0.999 bounds the error at t = 0 to a few per cent)
+    # tolerance (the default R2_K >= 1 - 1e-5 bounds the error at t = 0 well below 1 %)
     k0 = model.impulse_response([0.0])[0, 2, 2]
-    assert abs(k0 / 96.70e3 - 1) < 0.03
+    assert abs(k0 / 96.70e3 - 1) < 0.01
 
 
 def test_fit_missing_file_is_a_clean_error(tmp_path, capsys):

@@ -15,8 +15,8 @@ and ours alike (half the peak-to-peak of WEC-Sim's curves gives README's printed
 Tolerances: against WEC-Sim, 0.5 % of the wave amplitude (6.25 mm; WEC-Sim's own regular and
 CIC variants differ by 3.4 mm in the float); against the frequency domain of the data, the
 issue's 0.5 % of each body's amplitude, for the convolution path and for the state-space path
-with a fit at 1 - R^2 <= 1e-5. The model as shipped uses the default fit (1 - R^2 <= 1e-3),
-whose error in A(w), B(w) moves the float by up to ~0.6 % here; its state-space run is checked
+with a fit at 1 - R^2 <= 1e-5. The model as shipped uses the default fit (1 - R^2 <= 1e-5),
+whose RAO is within 0.13 % of the data's; its state-space run is checked
 against its own fit's frequency domain (integration and transient only: 1e-3).
 """
 
