@@ -20,12 +20,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("file", help="hydro file: WAMIT .out / numeric set, Capytaine .nc, BEMIO .h5")
     p.add_argument("--rho", type=float, default=None, help="water density (kg/m^3)")
     p.add_argument("--g", type=float, default=None, help="gravity (m/s^2)")
-    p.add_argument("--tolerance", type=float, default=1e-3,
-                   help="required 1 - R^2 of K(t) and B(w) per pair (default 1e-3)")
-    p.add_argument("--max-order", type=int, default=10, help="largest order per pair (default 10)")
-    p.add_argument("--skip-threshold", type=float, default=1e-3,
+    # defaults are fit_radiation's own (None = not given), so the CLI cannot drift from them
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="required 1 - R^2 of K(t) per pair (default: fit_radiation's)")
+    p.add_argument("--max-order", type=int, default=None,
+                   help="largest order per pair (default: fit_radiation's)")
+    p.add_argument("--skip-threshold", type=float, default=None,
                    help="do not fit couplings with peak |K_ij| below this fraction of "
-                   "sqrt(peak K_ii peak K_jj) (default 1e-3)")
+                   "sqrt(peak K_ii peak K_jj) (default: fit_radiation's)")
     p.add_argument("--no-passivity", action="store_true",
                    help="do not correct a non-passive fit (warn instead)")
     p.add_argument("--ss", metavar="OUT.ss", default=None,
@@ -41,9 +43,10 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.io.dispatch import read_hydro
 
     hydro = read_hydro(args.file, rho=args.rho, g=args.g)
-    fit = fit_radiation(hydro, tolerance=args.tolerance, max_order=args.max_order,
-                        skip_threshold=args.skip_threshold,
-                        enforce_passivity=not args.no_passivity)
+    given = {"tolerance": args.tolerance, "max_order": args.max_order,
+             "skip_threshold": args.skip_threshold}
+    fit = fit_radiation(hydro, enforce_passivity=not args.no_passivity,
+                        **{k: v for k, v in given.items() if v is not None})
     print(f"{args.file}: radiation state-space fit")
     print(fit.report.attrs.get("irf_report", ""))
     print()
