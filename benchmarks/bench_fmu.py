@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     import fmpy
 
     from floatsys.fmu.export import export_fmu
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     tf, dt = args.tf, args.dt
     work = Path(tempfile.mkdtemp(prefix="bench_fmu_"))

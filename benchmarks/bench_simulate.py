@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dt", type=float, default=0.1)
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    from floatsys.simulate import _native_model, simulate
+    from floatsys.simulation import _native_model, simulate
 
     scale = 0.1 if args.quick else 1.0
     rows = []

@@ -39,7 +39,7 @@ def main() -> None:
     import distributed
 
     import floatsys
-    from floatsys.sweep import worker
+    from floatsys.sweeps import worker
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tf", type=float, default=300.0, help="simulated time per task (s)")

@@ -41,6 +41,8 @@ _MOTION_SUFFIX = {"": "position", "_velocity": "velocity", "_acceleration": "acc
 _CONNECTION_FIELDS = {
     "tension": ("tether", "tether_tension"),
     "elongation": ("tether", "tether_elongation"),
+    "elongation_rate": ("tether", "tether_elongation_rate"),
+    "damper_power": ("tether", "tether_damper_power"),
     "force": ("pto", "pto_force"),
     "power": ("pto", "pto_power"),
     "relative_displacement": ("pto", "pto_relative_displacement"),

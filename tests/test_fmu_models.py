@@ -14,7 +14,7 @@ from fmu_support import Logged
 
 from floatsys.fmu.export import export_fmu
 from floatsys.models_loader import load_model
-from floatsys.simulate import simulate
+from floatsys.simulation import simulate
 
 TF, DT = 40.0, 0.1
 #: simulate (CVODES) tolerance of the reference runs: tight enough to be the truth at 1e-5

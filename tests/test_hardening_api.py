@@ -119,7 +119,7 @@ SPEC: dict[str, tuple[Callable[..., Any], dict[str, list[Any]], dict[str, str]]]
 def _simulate(**kw: Any) -> Any:
     # the function itself: ``floatsys.simulate`` can be the module (see
     # test_public_names_are_the_functions)
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     args = {"tf": 2.0, "dt": 0.1, "solver": "rk4", **kw}
     return simulate(args.pop("system", _SIM_SYSTEM()), **args)
@@ -230,28 +230,17 @@ def _export_dir(tmp_path: Path) -> None:
 
 
 def _public_parameters(name: str) -> list[str]:
-    obj = {"simulate": "simulate", "sweep": "sweep"}.get(name, name)
-    fn = getattr(floatsys, obj)
-    if name == "sweep":
-        from floatsys.sweep import sweep as fn
-    elif name == "simulate":
-        from floatsys.simulate import simulate as fn
+    fn = getattr(floatsys, name)
     return [p for p in inspect.signature(fn).parameters if p not in ("self",)]
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param("simulate", marks=pytest.mark.xfail(strict=True, reason=(
-        "floatsys/__init__.py: once floatsys.simulate (the module) is imported, e.g. by "
-        "'from floatsys.simulate import simulate', the attribute floatsys.simulate is the "
-        "module and floatsys.simulate(system, ...) raises TypeError: 'module' object is not "
-        "callable"))),
-    "sweep", "export_fmu", "fit_radiation", "System"])
+@pytest.mark.parametrize("name", ["simulate", "sweep", "export_fmu", "fit_radiation", "System"])
 def test_public_names_are_the_functions(name: str):
     """``floatsys.<name>`` is callable whatever was imported before (a lazy export whose
     module has the same name is shadowed by the submodule once that is imported)."""
     import importlib
 
-    module = {"simulate": "floatsys.simulate", "sweep": "floatsys.sweep.core",
+    module = {"simulate": "floatsys.simulation", "sweep": "floatsys.sweeps.core",
               "export_fmu": "floatsys.fmu.export", "fit_radiation": "floatsys.hydro.prony",
               "System": "floatsys.system"}[name]
     importlib.import_module(module)

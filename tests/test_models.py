@@ -10,7 +10,7 @@ import pytest
 
 from floatsys.errors import ModelError
 from floatsys.models_loader import load_model, make_wave, model_path, run_settings
-from floatsys.simulate import simulate
+from floatsys.simulation import simulate
 from tests.conftest import OES_SPHERE_OUT, RM3_OUT, shared_file
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from floatsys.errors import FloatsysError, ModelError
-from floatsys.simulate import simulate, time_grid
+from floatsys.simulation import simulate, time_grid
 from tests.conftest import OES_SPHERE_OUT, shared_file
 
 OMEGA = 0.8  # rad/s: a frequency of the data grid, so the RAO needs no interpolation

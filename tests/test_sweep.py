@@ -14,8 +14,8 @@ import pytest
 
 import floatsys
 from floatsys.errors import SweepError
-from floatsys.sweep import grid as sweep_grid
-from floatsys.sweep import worker
+from floatsys.sweeps import grid as sweep_grid
+from floatsys.sweeps import worker
 
 distributed = pytest.importorskip("distributed")
 
@@ -113,7 +113,7 @@ def test_metrics_match_a_direct_simulation_and_damper_physics(tiny_model, serial
     assert list(ds["absorbed_power"].dims) == ["Hs", "Tp", "pto.damping", "seed"]
     assert (ds["status"] == "ok").all()
     from floatsys.models_loader import load_model
-    from floatsys.simulate import simulate  # floatsys.simulate may be the module (report)
+    from floatsys.simulation import simulate
 
     system = load_model(tiny_model).build(wave="irregular", seed=1)
     sel = {"Hs": 2.0, "Tp": 7.0, "pto.damping": 8e3, "seed": 1}
@@ -304,7 +304,7 @@ def test_tether_damper_power_against_the_heave_velocity(tmp_path):
     so the damper absorbs c v^2. The sweep takes the damper force as T - k e; the slack
     smoothing changes T by ~(k eps)^2 / (4 T) = 0.01 N against c v ~ 300 N: 1e-3 tolerance."""
     from floatsys import Body, RegularWave, System, Tether
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     body = Body(name="buoy", mass=2050.0, S=5.0, displacement=2.0, drag_area=(0, 0, 4.9),
                 drag_coefficient=(0, 0, 1.0), active_dofs=("heave",))

@@ -78,7 +78,7 @@ def mechanical_energy(system, ds, body: str = "sphere") -> tuple[np.ndarray, np.
 
 @pytest.mark.parametrize("radiation", ["state_space", "convolution"])
 def test_free_decay_energy_never_exceeds_its_start_and_balances(hydro, radiation):
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     system = _sphere(hydro)
     ds = simulate(system, tf=40.0, dt=0.01, radiation=radiation,
@@ -100,7 +100,7 @@ def test_energy_is_non_increasing_with_only_instantaneous_damping(solver):
     integrator's tolerance, and the loss must equal the damper's work."""
     from floatsys.bodies import Body
     from floatsys.connections import LinearPTO
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
     from floatsys.system import System
 
     body = Body("buoy", mass=2050.0, inertia=np.diag([702.6, 702.6, 588.7]), xG=(0, 0, -0.38),
@@ -135,7 +135,7 @@ def test_solvers_and_radiation_paths_agree_on_a_coupled_run(hydro):
     trapezoid's O((w dt)^2 / 12) ~ 6e-5."""
     import floatsys
     from floatsys.connections import LinearPTO
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
     from floatsys.waves import RegularWave
 
     fit = floatsys.fit_radiation(hydro, dofs=[f"sphere.{d}" for d in DOFS], tolerance=1e-5,
@@ -160,7 +160,7 @@ def test_solvers_and_radiation_paths_agree_on_a_coupled_run(hydro):
 def test_user_defined_force_gives_the_frequency_domain_response(hydro):
     """A heave spring-damper written as a user force (CasADi expression of the body state and
     two user parameters) must act as the linear PTO of the frequency-domain model."""
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
     from floatsys.waves import RegularWave
 
     w, k, c = 1.2, 3.0e5, 2.0e5
@@ -219,7 +219,7 @@ def _forced_two_body():
 
 @pytest.mark.parametrize("smoothing", [None, 0.0])
 def test_slack_tether_law_in_forced_motion(smoothing):
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     two, system = _forced_two_body()
     k, b = two.PLATE_WET_WEIGHT / 1.0, two.TETHER_DAMPING
@@ -260,7 +260,7 @@ def test_two_body_reference_run_if_the_buoy_data_exist():
     1 m), so the plate hangs about 1 m below the buoy (the manual: "the plate positions
     oscillate around a position one meter below" its reference)."""
     from floatsys.models_loader import load_model
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     single = load_model("single_body")
     if not single.HYDRO_PATH.exists():
@@ -284,7 +284,7 @@ def test_two_body_reference_run_if_the_buoy_data_exist():
 def test_a_slack_line_carries_no_force():
     """The issue and the reference manual: a slack line (closer than its natural length)
     exerts no force. Exact law (smoothing 0, rk4): tension = 0 wherever e < -1 mm."""
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     _, system = _forced_two_body()
     push = lambda t: 6.0e4 * np.sin(2 * math.pi * t / 3.0)  # noqa: E731  (N)

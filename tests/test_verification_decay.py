@@ -65,7 +65,7 @@ def sphere():
 
 @pytest.fixture(scope="module")
 def decays(sphere):
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     return {rad: simulate(sphere, tf=40.0, dt=0.01, radiation=rad, x0={"sphere.heave": 1.0},
                           outputs=["sphere.heave"])
@@ -136,7 +136,7 @@ def _print_table() -> None:  # pragma: no cover
     """The report figures: ``python -m tests.test_verification_decay``."""
     import floatsys
     from floatsys.bodies import Body
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
     from floatsys.system import System
 
     t, curves = read_decay_reference(shared_file(DECAY_REF))

@@ -107,7 +107,7 @@ def _system(hydro, fit, omega: float, dofs: tuple[str, ...]):
 def steady_state(system, omega: float, radiation: str, dt_max: float = math.inf,
                  **kw) -> np.ndarray:
     """Complex steady-state amplitudes of the system's DOFs (order of ``system.dofs``)."""
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     period = 2 * math.pi / omega
     steps = max(STEPS_PER_PERIOD, math.ceil(period / dt_max))

@@ -71,7 +71,7 @@ def rm3():
 
 
 def floatsys_amplitudes(system, radiation: str) -> np.ndarray:
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     ds = simulate(system, tf=TF, dt=DT, radiation=radiation,
                   outputs=[f"{b}.heave" for b in BODIES])

@@ -220,7 +220,7 @@ def run_gauss_seidel(plant_fmu: str | Path, controller_fmu: str | Path, *, tf: f
 def reference(system: Any, *, gain: float, tf: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """The same loop in CasADi: the plant with ``pto.damping = gain`` (floatsys.simulate);
     returns (t, PTO relative velocity) at dt, 2 dt, ..., tf."""
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     ds = simulate(system, tf=tf, dt=dt, rtol=1e-10, atol=1e-10,
                   parameters={"pto.damping": gain})

@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     """Execute ``floatsys run``; returns the exit code."""
     from floatsys.models_loader import load_model, run_settings
     from floatsys.results import plot_motions, save_results
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     wall0 = time.perf_counter()
     for flag, target in (("--out", args.out), ("--plot", args.plot)):

@@ -66,8 +66,8 @@ def summary(ds: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``floatsys sweep``; returns 0, or 1 when every task failed."""
-    from floatsys.sweep import plot_capture_width, plot_power_matrix, sweep
-    from floatsys.sweep.grid import parse_grid_specs
+    from floatsys.sweeps import plot_capture_width, plot_power_matrix, sweep
+    from floatsys.sweeps.grid import parse_grid_specs
 
     if args.resume and args.out is None:
         raise SweepError("--resume needs --out (the sweep file to resume)")

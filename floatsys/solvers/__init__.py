@@ -2,7 +2,7 @@
 
 Each integrator takes a :class:`Problem` (time grid, initial state, inputs held per output
 interval, parameter vector) and returns the states on the output grid plus solver statistics.
-``simulate.py`` chooses one; this package knows nothing about results or bodies.
+``simulation.py`` chooses one; this package knows nothing about results or bodies.
 """
 
 from __future__ import annotations

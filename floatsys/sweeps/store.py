@@ -113,7 +113,7 @@ def assemble(records: Iterable[Mapping[str, Any]], grid: Mapping[str, np.ndarray
     Parameters
     ----------
     records
-        Task records (see :func:`floatsys.sweep.worker.run_task`).
+        Task records (see :func:`floatsys.sweeps.worker.run_task`).
     grid, seeds
         The grid (key -> values) and the seeds: the dimensions, in this order.
     schema

@@ -183,11 +183,12 @@ def _parameter_vector(model: Any, parameters: Mapping[str, Any] | None) -> np.nd
     return p
 
 
-def _initial_state(model: Any, x0: Any, ref: Any = None) -> np.ndarray:
+def _initial_state(model: Any, x0: Any, ref: Callable[[], Any] | None = None) -> np.ndarray:
     """x0: None (model default), a mapping state name -> value, or a full state vector.
 
     For the convolution model a full vector of the state-space model is accepted too: the
-    states are matched by name (``ref`` is the state-space model).
+    states are matched by name (``ref()`` builds the state-space model, which fits the
+    radiation: only called for such a vector).
     """
     x = np.asarray(model.x0, dtype=float).copy()
     if x0 is None:
@@ -208,8 +209,9 @@ def _initial_state(model: Any, x0: Any, ref: Any = None) -> np.ndarray:
         raise ModelError("has non-finite values", owner="simulate", field="x0")
     if arr.size == x.size:
         return arr.copy()
-    if ref is not None and arr.size == len(ref.states):
-        named = dict(zip(_names(ref.states), arr, strict=True))
+    ref_model = ref() if ref is not None else None
+    if ref_model is not None and arr.size == len(ref_model.states):
+        named = dict(zip(_names(ref_model.states), arr, strict=True))
         return np.array([named.get(n, xi) for n, xi in zip(_names(model.states), x, strict=True)])
     raise ModelError(f"has {arr.size} values, the system has {x.size} states", owner="simulate",
                      field="x0")
@@ -409,7 +411,7 @@ def simulate(
     if n_comp >= TABLE_MIN_COMPONENTS and not any(str(k).startswith("wave.") for k in params):
         table = float(t[-1])
     model = _model(system, "external" if radiation == "convolution" else "state_space", table)
-    ref = _model(system, "state_space", table) if radiation == "convolution" else None
+    ref = (lambda: _model(system, "state_space", table)) if radiation == "convolution" else None
     u = input_matrix(model, t, inputs)
     varying = bool(u.size) and bool(np.any(u != u[:, :1]))
     problem = Problem(t=t, x0=_initial_state(model, x0, ref), u=u,

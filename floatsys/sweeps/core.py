@@ -13,8 +13,8 @@ import numpy as np
 import xarray as xr
 
 from floatsys.errors import FloatsysError, SimulationError, SweepError
-from floatsys.sweep import grid as grid_mod
-from floatsys.sweep import power, store, worker
+from floatsys.sweeps import grid as grid_mod
+from floatsys.sweeps import power, store, worker
 
 #: Default local cluster: one single-threaded worker process per core of a 2-core machine
 #: (CasADi integrators hold the GIL, so threads would not run tasks in parallel).
@@ -169,7 +169,7 @@ def _wave_power(ds: xr.Dataset, system: Any, model: Any) -> None:
 def _dry_run(system: Any, model: Any, settings: worker.Settings) -> None:
     """One output step on the client with the sweep's settings, so a bad ``x0`` or solver
     option fails here once, naming the field, rather than in every task."""
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     if isinstance(settings.x0, Mapping):
         names = {s.name for s in model.states}
@@ -330,7 +330,7 @@ def sweep(
         As :func:`floatsys.simulate` (``solver=None``: the model's run default, else cvodes).
     metrics
         ``"default"`` or a callable ``results Dataset -> {name: float}`` whose values are
-        added to the defaults (see :func:`floatsys.sweep.worker.default_metrics`).
+        added to the defaults (see :func:`floatsys.sweeps.worker.default_metrics`).
     scheduler
         ``None``: a LocalCluster (2 worker processes, 1 thread each), closed afterwards;
         ``"serial"``: in this process; ``"tcp://host:port"``: an existing Dask scheduler (the
@@ -374,7 +374,7 @@ def sweep(
         Bad ``tf``/``dt``/solver options (as :func:`floatsys.simulate`).
     """
     from floatsys.models_loader import run_settings
-    from floatsys.simulate import RADIATION_METHODS, SOLVERS, time_grid
+    from floatsys.simulation import RADIATION_METHODS, SOLVERS, time_grid
 
     t = time_grid(tf, dt)
     tf, dt = float(t[-1]), float(t[1] - t[0])

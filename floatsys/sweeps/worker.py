@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from floatsys.errors import SweepError
-from floatsys.sweep.grid import Task
+from floatsys.sweeps.grid import Task
 
 #: Systems kept per worker (LRU); enough for a few seeds x wave bands, bounded for long sweeps.
 CACHE_SIZE = 16
@@ -248,7 +248,7 @@ def run_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
         ``error`` (``""`` when ok), ``metrics`` (plain floats and lists), ``wall_time_s``,
         ``cpu_time_s``, ``pid``.
     """
-    from floatsys.simulate import simulate
+    from floatsys.simulation import simulate
 
     wall0, cpu0 = time.perf_counter(), time.process_time()
     record: dict[str, Any] = {
