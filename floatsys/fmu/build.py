@@ -44,7 +44,8 @@ def compiler() -> list[str]:
 
 
 def compile_library(sources: list[Path], include_dir: Path, output: Path, objdir: Path, *,
-                    generated: tuple[str, ...] = ()) -> Path:
+                    generated: tuple[str, ...] = (), cflags: tuple[str, ...] = CFLAGS,
+                    generated_cflags: tuple[str, ...] = GENERATED_CFLAGS) -> Path:
     """Compile ``sources`` into the shared library ``output``.
 
     Parameters
@@ -59,7 +60,9 @@ def compile_library(sources: list[Path], include_dir: Path, output: Path, objdir
         Folder for the object files.
     generated
         Names of the machine-generated files among ``sources`` (compiled with
-        ``GENERATED_CFLAGS``).
+        ``generated_cflags``).
+    cflags, generated_cflags
+        Compiler flags of the other files and of the generated ones.
 
     Raises
     ------
@@ -70,7 +73,7 @@ def compile_library(sources: list[Path], include_dir: Path, output: Path, objdir
     objdir.mkdir(parents=True, exist_ok=True)
     objects = []
     for src in sources:
-        flags = GENERATED_CFLAGS if src.name in generated else CFLAGS
+        flags = generated_cflags if src.name in generated else cflags
         obj = objdir / (src.stem + ".o")
         _run([*compiler(), *flags, f"-I{include_dir}", "-c", str(src), "-o", str(obj)])
         objects.append(str(obj))

@@ -18,6 +18,8 @@ from floatsys.errors import FMUError
 from floatsys.fmu.variables import Layout
 
 CASADI_STEM = "fsys_casadi"
+#: the native core's extra CasADi file (see :func:`generate_native_casadi`)
+NATIVE_STEM = "fsys_native_casadi"
 
 
 def _sx_function(fn: Any) -> tuple[list[Any], Any]:
@@ -65,6 +67,52 @@ def generate_casadi(model: Any, directory: Path) -> list[Path]:
         cg.add(f)
     cg.generate(str(directory) + "/")
     return [directory / f"{CASADI_STEM}.c", directory / f"{CASADI_STEM}.h"]
+
+
+def generate_native_casadi(model: Any, directory: Path) -> list[Path]:
+    """Write ``fsys_native_casadi.c`` / ``.h``: the model with its parameter-only part hoisted.
+
+    Every subexpression of the right-hand side and outputs that depends on the parameters
+    alone (excitation coefficients interpolated at the wave period and heading, wave numbers,
+    trigonometry of the heading, ...) is evaluated once per parameter set by ``fsys_pre(p) ->
+    q`` instead of at every RK4 stage; ``fsys_odeq`` and ``fsys_outq`` of ``(t, x, u, p, q)``
+    are the right-hand side and outputs given ``q``. The arithmetic of each expression is
+    unchanged, so the results are those of ``fsys_ode`` / ``fsys_output``.
+
+    Parameters
+    ----------
+    model
+        OdeModel-like with ``ode`` and ``output`` CasADi Functions of ``(t, x, u, p)``.
+    directory
+        Where to write (created).
+
+    Returns
+    -------
+    list of Path
+        The two files written.
+    """
+    directory.mkdir(parents=True, exist_ok=True)
+    (t, x, u, p), xdot = _sx_function(model.ode)
+    y = model.output(t, x, u, p)
+    nx = xdot.numel()
+    expr, symbols, parametric = ca.extract_parametric(ca.vertcat(xdot, y), p)
+    q = ca.vertcat(*symbols) if symbols else ca.SX(0, 1)
+    qval = ca.vertcat(*parametric) if parametric else ca.SX(0, 1)
+    # common subexpressions (the wave ramp appears once per force term) are evaluated once;
+    # merging identical operations on identical operands leaves every value unchanged
+    opts = {"cse": True}
+    functions = [
+        ca.Function("fsys_pre", [p], [qval], opts),
+        ca.Function("fsys_odeq", [t, x, u, p, q], [expr[:nx]], opts),
+        ca.Function("fsys_outq", [t, x, u, p, q], [expr[nx:]], opts),
+    ]
+    cg = ca.CodeGenerator(f"{NATIVE_STEM}.c", {"with_header": True, "with_export": False})
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(directory) + "/")
+    header = directory / f"{NATIVE_STEM}.h"
+    header.write_text(header.read_text() + f"\n#define FSYS_NQ {q.numel()}\n")
+    return [directory / f"{NATIVE_STEM}.c", header]
 
 
 def _c_double(v: float) -> str:

@@ -21,6 +21,11 @@ from floatsys.fmu import build, codegen
 from floatsys.fmu.export import FMUOptionError, _model_of, _number, export_fmu
 from floatsys.fmu.variables import METHODS
 
+#: the hoisted model (codegen.generate_native_casadi) that the native core runs, and the FMU's
+#: own CasADi file (kept for the Jacobian of the Rosenbrock solver), at -O2: this library is
+#: built for long runs, where the speed of these expressions matters more than the compile time
+NATIVE_GENERATED_CFLAGS = ("-O2", "-fPIC", "-fvisibility=hidden", "-std=gnu99")
+
 
 class NativeModel:
     """A system compiled once, run many times from Python.
@@ -42,11 +47,14 @@ class NativeModel:
         src = root / "fmu" / "sources"
         batch = resources.files("floatsys.fmu") / "templates" / "fsys_batch.c"
         (src / "fsys_batch.c").write_text(batch.read_text())
+        codegen.generate_native_casadi(self.model, src)
         _, suffix = build.platform_dirs("2.0")
         lib = build.compile_library(
-            [src / "fsys_casadi.c", src / "fsys_core.c", src / "fsys_batch.c"], src,
-            root / "native" / f"libfsys{suffix}", root / "native" / "obj",
-            generated=(f"{codegen.CASADI_STEM}.c",))
+            [src / f"{codegen.NATIVE_STEM}.c", src / "fsys_casadi.c", src / "fsys_core.c",
+             src / "fsys_batch.c"], src, root / "native" / f"libfsys{suffix}",
+            root / "native" / "obj",
+            generated=(f"{codegen.CASADI_STEM}.c", f"{codegen.NATIVE_STEM}.c"),
+            cflags=(*build.CFLAGS, "-DFSYS_NATIVE"), generated_cflags=NATIVE_GENERATED_CFLAGS)
         self._lib = ctypes.CDLL(str(lib))
         f = self._lib.fsys_batch_run
         dp = ctypes.POINTER(ctypes.c_double)

@@ -10,6 +10,26 @@
 static const char *mode_name[] = {"instantiated", "initialization mode", "step/event mode",
                                   "continuous-time mode", "terminated", "error"};
 
+#ifdef FSYS_NATIVE
+/* q = fsys_pre(p), recomputed after a parameter changed; called before the arguments of the
+ * model Function are set, as it uses the same work space */
+static int update_q(fsys_core *c) {
+    if (c->q_valid) return 0;
+    c->arg[0] = c->d.p;
+    c->res[0] = c->q;
+    if (fsys_pre(c->arg, c->res, c->iw, c->w, 0) != 0) return 1;
+    c->q_valid = 1;
+    return 0;
+}
+#define FSYS_UPDATE_Q(c) update_q(c)
+#define FSYS_EVAL(native, fmu) (c->arg[4] = c->q, native(c->arg, c->res, c->iw, c->w, 0))
+#define FSYS_INVALIDATE_Q(c) ((c)->q_valid = 0)
+#else
+#define FSYS_UPDATE_Q(c) 0
+#define FSYS_EVAL(native, fmu) fmu(c->arg, c->res, c->iw, c->w, 0)
+#define FSYS_INVALIDATE_Q(c) ((void)0)
+#endif
+
 void fsys_log(fsys_core *c, int status, const char *category, const char *fmt, ...) {
     char msg[512];
     va_list ap;
@@ -54,6 +74,7 @@ void fsys_defaults(fsys_core *c) {
     c->d.method = FSYS_METHOD_DEFAULT;
     c->d.mode = FSYS_INSTANTIATED;
     c->y_valid = 0;
+    FSYS_INVALIDATE_Q(c);
 }
 
 void fsys_init(fsys_core *c, fsys_log_fn log, void *env, int is_me) {
@@ -67,13 +88,14 @@ void fsys_init(fsys_core *c, fsys_log_fn log, void *env, int is_me) {
 /* ---------------------------------------------------------------- CasADi calls */
 
 static int call_ode(fsys_core *c, double t, const double *x, double *dx) {
+    if (FSYS_UPDATE_Q(c) != 0) return 1;
     c->arg[0] = &t;
     c->arg[1] = x;
     c->arg[2] = c->d.u;
     c->arg[3] = c->d.p;
     c->res[0] = dx;
     c->d.stats[2] += 1;
-    return fsys_ode(c->arg, c->res, c->iw, c->w, 0);
+    return FSYS_EVAL(fsys_odeq, fsys_ode);
 }
 
 static int call_jac(fsys_core *c, double t, const double *x) {
@@ -92,12 +114,13 @@ static int call_jac(fsys_core *c, double t, const double *x) {
 
 static int update_outputs(fsys_core *c) {
     if (c->y_valid) return FSYS_OK;
+    if (FSYS_UPDATE_Q(c) != 0) return fsys_fail(c, "parameter evaluation failed");
     c->arg[0] = &c->d.t;
     c->arg[1] = c->d.x;
     c->arg[2] = c->d.u;
     c->arg[3] = c->d.p;
     c->res[0] = c->y;
-    if (fsys_output(c->arg, c->res, c->iw, c->w, 0) != 0)
+    if (FSYS_EVAL(fsys_outq, fsys_output) != 0)
         return fsys_fail(c, "output evaluation failed at t = %g", c->d.t);
     c->y_valid = 1;
     return FSYS_OK;
@@ -133,11 +156,13 @@ int fsys_set_real(fsys_core *c, unsigned int vr, double v) {
                              fsys_p_min[i], fsys_p_max[i]);
         double old = c->d.p[i];
         c->d.p[i] = v;
+        FSYS_INVALIDATE_Q(c);
         /* after initialisation a new value must leave the right-hand side finite (a zero wave
          * period, say, that the bounds did not exclude) */
         if (c->d.mode == FSYS_STEP &&
             (call_ode(c, c->d.t, c->d.x, c->fx) != 0 || !all_finite(c->fx, FSYS_NX))) {
             c->d.p[i] = old;
+            FSYS_INVALIDATE_Q(c);
             return fsys_fail(c, "%s = %g makes the model right-hand side non-finite; value "
                                 "rejected", fsys_p_name[i], v);
         }

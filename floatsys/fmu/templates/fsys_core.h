@@ -12,10 +12,22 @@
 #define FSYS_A(n) ((n) > 0 ? (n) : 1)
 #define FSYS_MAX(a, b) ((a) > (b) ? (a) : (b))
 #define FSYS_MAX_STAGES 6
-#define FSYS_SZ_ARG FSYS_MAX(FSYS_MAX(fsys_ode_SZ_ARG, fsys_output_SZ_ARG), fsys_jac_SZ_ARG)
-#define FSYS_SZ_RES FSYS_MAX(FSYS_MAX(fsys_ode_SZ_RES, fsys_output_SZ_RES), fsys_jac_SZ_RES)
-#define FSYS_SZ_IW FSYS_MAX(FSYS_MAX(fsys_ode_SZ_IW, fsys_output_SZ_IW), fsys_jac_SZ_IW)
-#define FSYS_SZ_W FSYS_MAX(FSYS_MAX(fsys_ode_SZ_W, fsys_output_SZ_W), fsys_jac_SZ_W)
+#define FSYS_SZ(k) FSYS_MAX(FSYS_MAX(fsys_ode_SZ_##k, fsys_output_SZ_##k), fsys_jac_SZ_##k)
+#ifdef FSYS_NATIVE
+/* the in-process core (floatsys.fmu.native): the model with its parameter-only part hoisted
+ * (fsys_pre / fsys_odeq / fsys_outq, see codegen.generate_native_casadi) */
+#include "fsys_native_casadi.h"
+#define FSYS_SZQ(k) FSYS_MAX(FSYS_MAX(fsys_pre_SZ_##k, fsys_odeq_SZ_##k), fsys_outq_SZ_##k)
+#define FSYS_SZ_ARG FSYS_MAX(FSYS_SZ(ARG), FSYS_SZQ(ARG))
+#define FSYS_SZ_RES FSYS_MAX(FSYS_SZ(RES), FSYS_SZQ(RES))
+#define FSYS_SZ_IW FSYS_MAX(FSYS_SZ(IW), FSYS_SZQ(IW))
+#define FSYS_SZ_W FSYS_MAX(FSYS_SZ(W), FSYS_SZQ(W))
+#else
+#define FSYS_SZ_ARG FSYS_SZ(ARG)
+#define FSYS_SZ_RES FSYS_SZ(RES)
+#define FSYS_SZ_IW FSYS_SZ(IW)
+#define FSYS_SZ_W FSYS_SZ(W)
+#endif
 
 enum { FSYS_OK = 0, FSYS_WARNING = 1, FSYS_DISCARD = 2, FSYS_ERROR = 3, FSYS_FATAL = 4 };
 
@@ -55,6 +67,10 @@ typedef struct {
     /* derived, recomputed on demand */
     double y[FSYS_A(FSYS_NY)];
     int y_valid;
+#ifdef FSYS_NATIVE
+    double q[FSYS_A(FSYS_NQ)]; /* fsys_pre(p) */
+    int q_valid;
+#endif
     /* work space */
     double fx[FSYS_A(FSYS_NX)], ft[FSYS_A(FSYS_NX)], xs[FSYS_A(FSYS_NX)], xn[FSYS_A(FSYS_NX)];
     double lw[FSYS_A(FSYS_NX)];
