@@ -42,6 +42,23 @@ def test_inputs_parameters_and_rk4(native):
         assert np.max(np.abs(y["Buoy.heave"] - x[:, 0])) < 1e-4 * np.ptp(x[:, 0])
 
 
+def test_parameter_only_part_follows_each_run(native):
+    """wave.period enters only through the hoisted fsys_pre(p) (2 pi / T): a run with another
+    period must integrate that period, and the next run with the default one the default."""
+    buoy = native.model
+    p = buoy.p0.copy()
+    p[buoy.index("parameter", "wave.period")] = 9.0
+    _t, x = reference(buoy, 30.0, 0.1, p=p)
+    _, base = native.run(tf=30.0, dt=0.1, solver="rk4", outputs=["Buoy.heave"])
+    _, long = native.run(tf=30.0, dt=0.1, solver="rk4", parameters={"wave.period": 9.0},
+                         outputs=["Buoy.heave"])
+    # RK4 at 0.1 s on a 6-9 s wave: local error O(h^5), far below 1e-4 of the heave range
+    assert np.max(np.abs(long["Buoy.heave"] - x[:, 0])) < 1e-4 * np.ptp(x[:, 0])
+    assert np.max(np.abs(long["Buoy.heave"] - base["Buoy.heave"])) > 1e-2 * np.ptp(x[:, 0])
+    _, again = native.run(tf=30.0, dt=0.1, solver="rk4", outputs=["Buoy.heave"])
+    np.testing.assert_array_equal(again["Buoy.heave"], base["Buoy.heave"])
+
+
 def test_errors(native, tmp_path):
     with pytest.raises(FMUOptionError, match="outputs"):
         native.run(tf=1.0, dt=0.1, outputs=["nope"])

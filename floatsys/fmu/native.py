@@ -16,15 +16,38 @@ from typing import Any
 
 import numpy as np
 
-from floatsys.errors import SimulationError
+from floatsys.errors import FMUError, SimulationError
 from floatsys.fmu import build, codegen
 from floatsys.fmu.export import FMUOptionError, _model_of, _number, export_fmu
 from floatsys.fmu.variables import METHODS
 
-#: the hoisted model (codegen.generate_native_casadi) that the native core runs, and the FMU's
-#: own CasADi file (kept for the Jacobian of the Rosenbrock solver), at -O2: this library is
-#: built for long runs, where the speed of these expressions matters more than the compile time
-NATIVE_GENERATED_CFLAGS = ("-O2", "-fPIC", "-fvisibility=hidden", "-std=gnu99")
+#: flags of the in-process library. It is built on this machine for this machine (the FMU
+#: beside it keeps the portable build.CFLAGS), so it may use the host's instruction set;
+#: -ffp-contract=off keeps the rounding of every operation (no fused multiply-add), so the
+#: results stay those of the FMU bit for bit. Measured on the 3 h single_body run (RK4,
+#: dt = 0.1 s): 0.075 s with the FMU's flags (-O2 core, -O1 generated), 0.067 s with these;
+#: the generated files at -O2 instead of -O1 gain nothing measurable there on their own.
+NATIVE_CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fPIC", "-fvisibility=hidden",
+                 "-std=gnu99", "-DFSYS_NATIVE")
+NATIVE_GENERATED_CFLAGS = ("-O2", "-march=native", "-ffp-contract=off", "-fPIC",
+                           "-fvisibility=hidden", "-std=gnu99")
+#: the host-specific flags, dropped when the compiler rejects them (older clang on arm64)
+HOST_FLAGS = ("-march=native",)
+
+
+def _compile(sources: list[Path], src: Path, lib: Path, obj: Path) -> Path:
+    generated = (f"{codegen.CASADI_STEM}.c", f"{codegen.NATIVE_STEM}.c")
+    try:
+        return build.compile_library(sources, src, lib, obj, generated=generated,
+                                     cflags=NATIVE_CFLAGS,
+                                     generated_cflags=NATIVE_GENERATED_CFLAGS)
+    except FMUError as exc:
+        if "march" not in str(exc).partition("\n")[2]:  # the compiler's messages
+            raise
+    drop = [f for f in NATIVE_CFLAGS if f not in HOST_FLAGS]
+    drop_gen = [f for f in NATIVE_GENERATED_CFLAGS if f not in HOST_FLAGS]
+    return build.compile_library(sources, src, lib, obj, generated=generated,
+                                 cflags=tuple(drop), generated_cflags=tuple(drop_gen))
 
 
 class NativeModel:
@@ -49,12 +72,9 @@ class NativeModel:
         (src / "fsys_batch.c").write_text(batch.read_text())
         codegen.generate_native_casadi(self.model, src)
         _, suffix = build.platform_dirs("2.0")
-        lib = build.compile_library(
-            [src / f"{codegen.NATIVE_STEM}.c", src / "fsys_casadi.c", src / "fsys_core.c",
-             src / "fsys_batch.c"], src, root / "native" / f"libfsys{suffix}",
-            root / "native" / "obj",
-            generated=(f"{codegen.CASADI_STEM}.c", f"{codegen.NATIVE_STEM}.c"),
-            cflags=(*build.CFLAGS, "-DFSYS_NATIVE"), generated_cflags=NATIVE_GENERATED_CFLAGS)
+        lib = _compile([src / f"{codegen.NATIVE_STEM}.c", src / "fsys_casadi.c",
+                        src / "fsys_core.c", src / "fsys_batch.c"], src,
+                       root / "native" / f"libfsys{suffix}", root / "native" / "obj")
         self._lib = ctypes.CDLL(str(lib))
         f = self._lib.fsys_batch_run
         dp = ctypes.POINTER(ctypes.c_double)
@@ -112,7 +132,7 @@ class NativeModel:
         unknown = [o for o in names if o not in self.outputs]
         if unknown:
             raise FMUOptionError(f"outputs: unknown {unknown}")
-        y = np.empty((n + 1, len(names)))
+        y = np.empty((len(names), n + 1))  # one contiguous row per output
         stats = np.zeros(4)
         tol = np.array([_number("rtol", rtol, below=1.0), _number("atol", atol, below=1.0),
                         _number("rk4_step", rk4_step)])
@@ -130,4 +150,4 @@ class NativeModel:
                               stats.tolist(), strict=True))
         if status != 0:
             raise SimulationError(f"native run failed: {msg.value.decode()}")
-        return np.arange(n + 1) * dt, {nm: y[:, j] for j, nm in enumerate(names)}
+        return np.arange(n + 1) * dt, {nm: y[j] for j, nm in enumerate(names)}

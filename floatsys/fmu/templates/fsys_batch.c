@@ -20,7 +20,7 @@ static void capture(void *env, int status, const char *category, const char *mes
 }
 
 /* p[np], x0[nx], tol = {rtol, atol, rk4_step}; u: n x nu (row-major, held over each step) or
- * NULL; out[nout]: indices into the outputs; y: (n + 1) x nout; stats[4]: accepted, rejected,
+ * NULL; out[nout]: indices into the outputs; y: nout x (n + 1), one row per output; stats[4]: accepted, rejected,
  * ode evaluations, jacobians. Returns 0, or 3 with the error message in msg. */
 __attribute__((visibility("default"))) int fsys_batch_run(
     const double *p, const double *x0, const double *tol, int method, double dt, long n,
@@ -50,7 +50,7 @@ __attribute__((visibility("default"))) int fsys_batch_run(
     if (status == FSYS_OK) status = fsys_exit_initialization(c);
     for (long k = 0; k <= n && status == FSYS_OK; ++k) {
         for (int j = 0; j < nout && status == FSYS_OK; ++j)
-            status = fsys_get_real(c, FSYS_VR_Y + (unsigned)out[j], &y[k * nout + j]);
+            status = fsys_get_real(c, FSYS_VR_Y + (unsigned)out[j], &y[(long)j * (n + 1) + k]);
         if (k == n || status != FSYS_OK) break;
         if (u != NULL)
             for (int i = 0; i < FSYS_NU && status == FSYS_OK; ++i)
