@@ -88,8 +88,9 @@ def _read(path: Path, rho: float | None, g: float | None = None):
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--max-order", type=int, default=10)
-    parser.add_argument("--tolerance", type=float, default=1e-3)
+    # None: fit_radiation's own defaults, so the benchmark measures what users get
+    parser.add_argument("--max-order", type=int, default=None)
+    parser.add_argument("--tolerance", type=float, default=None)
     parser.add_argument("--skip-threshold", type=float, default=None,
                         help="fit_radiation's skip_threshold (default: its own default)")
     parser.add_argument("--dofs", nargs="*", default=None,
@@ -97,15 +98,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from floatsys.hydro.prony import fit_radiation
 
-    options = {"tolerance": args.tolerance, "max_order": args.max_order}
-    if args.skip_threshold is not None:
-        options["skip_threshold"] = args.skip_threshold
+    given = {"tolerance": args.tolerance, "max_order": args.max_order,
+             "skip_threshold": args.skip_threshold}
+    options = {k: v for k, v in given.items() if v is not None}
     header = (f"{'case':<22s} {'dofs':>4s} {'pairs':>5s} {'states':>6s} {'min R2_K':>9s} "
               f"{'min R2_B':>9s} {'min R2_A':>9s} {'passivity':>10s} {'fit s':>7s} "
               f"{'|p| min':>7s} {'|p| max':>7s} {'zeta min':>8s}  notes")
-    print(f"max_order={args.max_order}, tolerance={args.tolerance:g} (1 - R2 of K)"
-          + (f", skip_threshold={args.skip_threshold:g}" if args.skip_threshold is not None
-             else "") + (f", dofs {' '.join(args.dofs)}" if args.dofs else ""))
+    shown = ", ".join(f"{k}={v:g}" for k, v in options.items()) or "fit_radiation defaults"
+    print(shown + (f", dofs {' '.join(args.dofs)}" if args.dofs else ""))
     print(header)
     print("-" * len(header))
     for name, path, rho in CASES:
