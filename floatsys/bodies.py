@@ -16,6 +16,7 @@ import numpy as np
 from floatsys.conventions import DOF_NAMES, ROTATIONAL_DOFS
 from floatsys.errors import ModelError
 from floatsys.kinematics import skew
+from floatsys.validation import flag
 
 HYDROSTATICS_MODES = ("formula", "matrix", "none")
 
@@ -62,15 +63,6 @@ def _scalar(owner: str, name: str, value: Any, *, positive: bool = False,
     if nonnegative and v < 0:
         raise ModelError(f"must not be negative, got {v:g}", owner=owner, field=name)
     return v
-
-
-def _flag(owner: str, name: str, value: Any) -> bool:
-    """A bool (or the integer 0 or 1); any other value (``"no"``, ``2``) is a ModelError."""
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)) and value in (0, 1):
-        return bool(value)
-    raise ModelError(f"expected True or False, got {value!r}", owner=owner, field=name)
 
 
 def _dof_names(owner: str, value: Any) -> tuple[str, ...]:
@@ -166,9 +158,9 @@ class Body:
                              f"'-' (no dots), got {name!r}", owner=str(name), field="name")
         set_ = object.__setattr__
         set_(self, "mass", _scalar(name, "mass", self.mass, positive=True))
-        set_(self, "fixed", _flag(name, "fixed", self.fixed))
+        set_(self, "fixed", flag(name, "fixed", self.fixed))
         set_(self, "drag_in_still_water",
-             _flag(name, "drag_in_still_water", self.drag_in_still_water))
+             flag(name, "drag_in_still_water", self.drag_in_still_water))
         active = _dof_names(name, self.active_dofs)
         unknown = [d for d in active if d not in DOF_NAMES]
         if unknown:

@@ -37,6 +37,7 @@ import numpy as np
 from floatsys.conventions import DOF_NAMES
 from floatsys.errors import ModelError
 from floatsys.kinematics import rotation_matrix
+from floatsys.validation import flag
 
 #: Attachment points farther than this from their body reference point are rejected (m).
 MAX_ATTACHMENT_DISTANCE = 1e3
@@ -99,15 +100,6 @@ def _number(owner: str, name: str, value: Any) -> float:
         return float(value)
     except (TypeError, ValueError) as exc:
         raise ModelError(f"expected a number, got {value!r}", owner=owner, field=name) from exc
-
-
-def _flag(owner: str, name: str, value: Any) -> bool:
-    """A bool (or the integer 0 or 1); any other value (``"no"``, ``2``) is a ModelError."""
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)) and value in (0, 1):
-        return bool(value)
-    raise ModelError(f"expected True or False, got {value!r}", owner=owner, field=name)
 
 
 def smooth_step(value: Any, width: Any) -> Any:
@@ -221,7 +213,7 @@ class Tether:
             raise ModelError(f"must be finite and >= 0, got {self.slack_smoothing!r}", owner=n,
                              field="slack_smoothing")
         set_(self, "slack_smoothing", eps)
-        set_(self, "slack", _flag(n, "slack", self.slack))
+        set_(self, "slack", flag(n, "slack", self.slack))
 
     @property
     def bodies(self) -> tuple[str, ...]:
