@@ -70,14 +70,19 @@ def generate_casadi(model: Any, directory: Path) -> list[Path]:
 
 
 def generate_native_casadi(model: Any, directory: Path) -> list[Path]:
-    """Write ``fsys_native_casadi.c`` / ``.h``: the model with its parameter-only part hoisted.
+    """Write ``fsys_native_casadi.c`` / ``.h``: the model with its parameter-only and
+    time-only parts hoisted.
 
     Every subexpression of the right-hand side and outputs that depends on the parameters
     alone (excitation coefficients interpolated at the wave period and heading, wave numbers,
-    trigonometry of the heading, ...) is evaluated once per parameter set by ``fsys_pre(p) ->
-    q`` instead of at every RK4 stage; ``fsys_odeq`` and ``fsys_outq`` of ``(t, x, u, p, q)``
-    are the right-hand side and outputs given ``q``. The arithmetic of each expression is
-    unchanged, so the results are those of ``fsys_ode`` / ``fsys_output``.
+    spectrum amplitudes, ...) is evaluated once per parameter set by ``fsys_pre(p) -> q``; every
+    one that depends on time and parameters only (the wave ramp, ``a cos(w t + phase)`` of each
+    wave component) by ``fsys_pret(t, p, q) -> r``, which the core evaluates once per distinct
+    time (RK4 evaluates the right-hand side twice at each half step, and the outputs at the
+    time of the next step's first stage). ``fsys_odeq`` and ``fsys_outq`` of
+    ``(t, x, u, p, q, r)`` are the right-hand side and outputs given ``q`` and ``r``. The
+    arithmetic of each expression is unchanged, so the results are those of ``fsys_ode`` /
+    ``fsys_output`` bit for bit.
 
     Parameters
     ----------
@@ -96,23 +101,30 @@ def generate_native_casadi(model: Any, directory: Path) -> list[Path]:
     y = model.output(t, x, u, p)
     nx = xdot.numel()
     expr, symbols, parametric = ca.extract_parametric(ca.vertcat(xdot, y), p)
-    q = ca.vertcat(*symbols) if symbols else ca.SX(0, 1)
-    qval = ca.vertcat(*parametric) if parametric else ca.SX(0, 1)
+    q, qval = _stack(symbols), _stack(parametric)
+    expr, symbols, parametric = ca.extract_parametric(expr, ca.vertcat(t, p, q))
+    r, rval = _stack(symbols), _stack(parametric)
     # common subexpressions (the wave ramp appears once per force term) are evaluated once;
     # merging identical operations on identical operands leaves every value unchanged
     opts = {"cse": True}
     functions = [
         ca.Function("fsys_pre", [p], [qval], opts),
-        ca.Function("fsys_odeq", [t, x, u, p, q], [expr[:nx]], opts),
-        ca.Function("fsys_outq", [t, x, u, p, q], [expr[nx:]], opts),
+        ca.Function("fsys_pret", [t, p, q], [rval], opts),
+        ca.Function("fsys_odeq", [t, x, u, p, q, r], [expr[:nx]], opts),
+        ca.Function("fsys_outq", [t, x, u, p, q, r], [expr[nx:]], opts),
     ]
     cg = ca.CodeGenerator(f"{NATIVE_STEM}.c", {"with_header": True, "with_export": False})
     for f in functions:
         cg.add(f)
     cg.generate(str(directory) + "/")
     header = directory / f"{NATIVE_STEM}.h"
-    header.write_text(header.read_text() + f"\n#define FSYS_NQ {q.numel()}\n")
+    header.write_text(header.read_text()
+                      + f"\n#define FSYS_NQ {q.numel()}\n#define FSYS_NR {r.numel()}\n")
     return [directory / f"{NATIVE_STEM}.c", header]
+
+
+def _stack(items: list[Any]) -> Any:
+    return ca.vertcat(*items) if items else ca.SX(0, 1)
 
 
 def _c_double(v: float) -> str:

@@ -11,21 +11,34 @@ static const char *mode_name[] = {"instantiated", "initialization mode", "step/e
                                   "continuous-time mode", "terminated", "error"};
 
 #ifdef FSYS_NATIVE
-/* q = fsys_pre(p), recomputed after a parameter changed; called before the arguments of the
- * model Function are set, as it uses the same work space */
-static int update_q(fsys_core *c) {
-    if (c->q_valid) return 0;
-    c->arg[0] = c->d.p;
-    c->res[0] = c->q;
-    if (fsys_pre(c->arg, c->res, c->iw, c->w, 0) != 0) return 1;
-    c->q_valid = 1;
+/* q = fsys_pre(p) after a parameter changed, and r = fsys_pret(t, p, q) when t is not the
+ * time of the last r (the cache only saves work: r is a function of t, p and q). Called
+ * before the arguments of the model Function are set, as it uses the same work space. */
+static int update_qr(fsys_core *c, double t) {
+    if (!c->q_valid) {
+        c->arg[0] = c->d.p;
+        c->res[0] = c->q;
+        if (fsys_pre(c->arg, c->res, c->iw, c->w, 0) != 0) return 1;
+        c->q_valid = 1;
+        c->r_valid = 0;
+    }
+    if (!c->r_valid || t != c->r_t) {
+        c->arg[0] = &t;
+        c->arg[1] = c->d.p;
+        c->arg[2] = c->q;
+        c->res[0] = c->r;
+        if (fsys_pret(c->arg, c->res, c->iw, c->w, 0) != 0) return 1;
+        c->r_t = t;
+        c->r_valid = 1;
+    }
     return 0;
 }
-#define FSYS_UPDATE_Q(c) update_q(c)
-#define FSYS_EVAL(native, fmu) (c->arg[4] = c->q, native(c->arg, c->res, c->iw, c->w, 0))
+#define FSYS_UPDATE_Q(c, t) update_qr(c, t)
+#define FSYS_EVAL(native, fmu) \
+    (c->arg[4] = c->q, c->arg[5] = c->r, native(c->arg, c->res, c->iw, c->w, 0))
 #define FSYS_INVALIDATE_Q(c) ((c)->q_valid = 0)
 #else
-#define FSYS_UPDATE_Q(c) 0
+#define FSYS_UPDATE_Q(c, t) 0
 #define FSYS_EVAL(native, fmu) fmu(c->arg, c->res, c->iw, c->w, 0)
 #define FSYS_INVALIDATE_Q(c) ((void)0)
 #endif
@@ -88,7 +101,7 @@ void fsys_init(fsys_core *c, fsys_log_fn log, void *env, int is_me) {
 /* ---------------------------------------------------------------- CasADi calls */
 
 static int call_ode(fsys_core *c, double t, const double *x, double *dx) {
-    if (FSYS_UPDATE_Q(c) != 0) return 1;
+    if (FSYS_UPDATE_Q(c, t) != 0) return 1;
     c->arg[0] = &t;
     c->arg[1] = x;
     c->arg[2] = c->d.u;
@@ -114,7 +127,7 @@ static int call_jac(fsys_core *c, double t, const double *x) {
 
 static int update_outputs(fsys_core *c) {
     if (c->y_valid) return FSYS_OK;
-    if (FSYS_UPDATE_Q(c) != 0) return fsys_fail(c, "parameter evaluation failed");
+    if (FSYS_UPDATE_Q(c, c->d.t) != 0) return fsys_fail(c, "parameter evaluation failed");
     c->arg[0] = &c->d.t;
     c->arg[1] = c->d.x;
     c->arg[2] = c->d.u;

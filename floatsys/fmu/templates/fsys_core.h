@@ -14,10 +14,12 @@
 #define FSYS_MAX_STAGES 6
 #define FSYS_SZ(k) FSYS_MAX(FSYS_MAX(fsys_ode_SZ_##k, fsys_output_SZ_##k), fsys_jac_SZ_##k)
 #ifdef FSYS_NATIVE
-/* the in-process core (floatsys.fmu.native): the model with its parameter-only part hoisted
- * (fsys_pre / fsys_odeq / fsys_outq, see codegen.generate_native_casadi) */
+/* the in-process core (floatsys.fmu.native): the model with its parameter-only and time-only
+ * parts hoisted
+ * (fsys_pre / fsys_pret / fsys_odeq / fsys_outq, see codegen.generate_native_casadi) */
 #include "fsys_native_casadi.h"
-#define FSYS_SZQ(k) FSYS_MAX(FSYS_MAX(fsys_pre_SZ_##k, fsys_odeq_SZ_##k), fsys_outq_SZ_##k)
+#define FSYS_SZQ(k) FSYS_MAX(FSYS_MAX(fsys_pre_SZ_##k, fsys_pret_SZ_##k), \
+                            FSYS_MAX(fsys_odeq_SZ_##k, fsys_outq_SZ_##k))
 #define FSYS_SZ_ARG FSYS_MAX(FSYS_SZ(ARG), FSYS_SZQ(ARG))
 #define FSYS_SZ_RES FSYS_MAX(FSYS_SZ(RES), FSYS_SZQ(RES))
 #define FSYS_SZ_IW FSYS_MAX(FSYS_SZ(IW), FSYS_SZQ(IW))
@@ -69,7 +71,10 @@ typedef struct {
     int y_valid;
 #ifdef FSYS_NATIVE
     double q[FSYS_A(FSYS_NQ)]; /* fsys_pre(p) */
-    int q_valid;
+    double r[FSYS_A(FSYS_NR)]; /* fsys_pret(r_t, p, q) */
+    double r_t;
+    int q_valid;              /* 0: q and r out of date */
+    int r_valid;
 #endif
     /* work space */
     double fx[FSYS_A(FSYS_NX)], ft[FSYS_A(FSYS_NX)], xs[FSYS_A(FSYS_NX)], xn[FSYS_A(FSYS_NX)];
