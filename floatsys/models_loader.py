@@ -13,6 +13,7 @@ also expose ``RUN_DEFAULTS`` (the same dict before overrides).
 from __future__ import annotations
 
 import importlib.util
+import inspect
 import math
 import os
 import sys
@@ -77,6 +78,46 @@ def load_model(name_or_path: str | os.PathLike[str]) -> ModuleType:
         raise ModelError(f"{path} does not define build(**overrides)", owner="model",
                          field="build")
     return module
+
+
+def build_kwargs(build: Any, given: dict[str, Any], *, owner: str,
+                 flags: dict[str, str] | None = None) -> dict[str, Any]:
+    """The options given (non-``None`` ones), as ``build`` keyword arguments.
+
+    Parameters
+    ----------
+    build
+        The model's ``build`` function.
+    given
+        Option values by ``build`` parameter name; ``None`` means not given.
+    owner
+        Command name for the error message (``"run"``, ``"fmu"``).
+    flags
+        Command-line flag of a parameter whose flag is not ``--<name>``
+        (e.g. ``{"hydro_path": "--hydro"}``).
+
+    Returns
+    -------
+    dict
+        The given options, ready for ``build(**kwargs)``.
+
+    Raises
+    ------
+    ModelError
+        ``build`` has no named parameter for a given option (naming its flag).
+    """
+    given = {k: v for k, v in given.items() if v is not None}
+    # only named parameters count: a catch-all **kwargs would swallow options silently
+    params = {name for name, p in inspect.signature(build).parameters.items()
+              if p.kind in (inspect.Parameter.KEYWORD_ONLY,
+                            inspect.Parameter.POSITIONAL_OR_KEYWORD)}
+    unknown = [k for k in given if k not in params]
+    if unknown:
+        flags = flags or {}
+        names = ", ".join(flags.get(k, f"--{k}") for k in unknown)
+        raise ModelError(f"this model's build() does not take {names}", owner=owner,
+                         field=unknown[0])
+    return given
 
 
 def run_settings(system: Any, **explicit: Any) -> dict[str, Any]:

@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from floatsys.errors import ModelError
-from floatsys.models_loader import load_model, make_wave, model_path, run_settings
+from floatsys.models_loader import (
+    build_kwargs,
+    load_model,
+    make_wave,
+    model_path,
+    run_settings,
+)
 from floatsys.simulation import simulate
 from tests.conftest import OES_SPHERE_OUT, RM3_OUT, shared_file
 
@@ -39,6 +45,24 @@ def test_loader(tmp_path):
         load_model(bad)
     with pytest.raises(ModelError):
         load_model(tmp_path / "missing.py")
+
+
+def test_build_kwargs_keeps_given_options_and_rejects_unknown_ones():
+    def build(*, wave=None, seed=None):
+        return None
+
+    def catch_all(**overrides):
+        return None
+
+    assert build_kwargs(build, {"wave": "none", "seed": None}, owner="run") == {"wave": "none"}
+    with pytest.raises(ModelError, match="--hydro, --Hs") as err:
+        build_kwargs(build, {"seed": 1, "hydro_path": "x.1", "Hs": 2.0}, owner="fmu",
+                     flags={"hydro_path": "--hydro"})
+    assert (err.value.owner, err.value.field) == ("fmu", "hydro_path")
+    # a catch-all **overrides would swallow the option: rejected like a missing parameter
+    with pytest.raises(ModelError, match="--wave"):
+        build_kwargs(catch_all, {"wave": "none"}, owner="fmu")
+    assert build_kwargs(catch_all, {"wave": None}, owner="fmu") == {}
 
 
 def test_make_wave():

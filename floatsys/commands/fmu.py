@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 import time
 from pathlib import Path
 from typing import Any
 
-from floatsys.errors import FMUError, ModelError
+from floatsys.errors import FMUError
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -43,17 +42,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
+    """The model options given (``--solver`` is the FMU's own), as ``build`` keyword arguments."""
+    from floatsys.models_loader import build_kwargs
+
     given = {"wave": args.wave, "height": args.height, "period": args.period, "Hs": args.Hs,
              "Tp": args.Tp, "seed": args.seed,
              "hydro_path": None if args.hydro is None else str(args.hydro)}
-    given = {k: v for k, v in given.items() if v is not None}
-    params = inspect.signature(build).parameters
-    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-        unknown = [k for k in given if k not in params]
-        if unknown:
-            raise ModelError(f"this model's build() does not take {unknown}", owner="fmu",
-                             field=unknown[0])
-    return given
+    return build_kwargs(build, given, owner="fmu", flags={"hydro_path": "--hydro"})
 
 
 def run(args: argparse.Namespace) -> int:

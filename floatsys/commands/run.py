@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 import math
 import time
 from pathlib import Path
@@ -65,24 +64,15 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
     """The CLI options given, as ``build`` keyword arguments (rejecting ones it lacks)."""
+    from floatsys.models_loader import build_kwargs
+
     given = {
         "wave": args.wave, "height": args.height, "period": args.period, "Hs": args.Hs,
         "Tp": args.Tp, "seed": args.seed, "tf": args.tf, "dt": args.dt, "solver": args.solver,
         "radiation": args.radiation,
         "hydro_path": None if args.hydro is None else str(args.hydro),
     }
-    given = {k: v for k, v in given.items() if v is not None}
-    # only named parameters count: a catch-all **kwargs would swallow options silently
-    params = {name: p for name, p in inspect.signature(build).parameters.items()
-              if p.kind in (inspect.Parameter.KEYWORD_ONLY,
-                            inspect.Parameter.POSITIONAL_OR_KEYWORD)}
-    unknown = [k for k in given if k not in params]
-    if unknown:
-        flags = {"hydro_path": "--hydro"}
-        names = ", ".join(flags.get(k, f"--{k}") for k in unknown)
-        raise ModelError(f"this model's build() does not take {names}", owner="run",
-                         field=unknown[0])
-    return given
+    return build_kwargs(build, given, owner="run", flags={"hydro_path": "--hydro"})
 
 
 def summary(ds: Any, wall: float) -> str:
