@@ -1,9 +1,11 @@
 """Load user-level models (``models/<name>.py``) and the run settings they carry.
 
 A model file defines ``build(**overrides) -> floatsys.System``. ``build`` accepts at least
-``wave``, ``tf``, ``dt``, ``solver`` and ``radiation`` and attaches the run settings to the
+``wave``, ``tf``, ``dt``, ``solver`` and ``radiation`` as named keyword parameters (the CLI
+passes only options ``build`` names: :func:`build_kwargs`) and attaches the run settings to the
 system as ``system.run_defaults`` (a dict with ``tf``, ``dt``, ``solver``, ``radiation`` and
-optionally ``x0``), which :func:`run_settings` merges with explicit options. The module may
+optionally ``x0``; :func:`with_overrides` merges a model's defaults with the ``build``
+arguments), which :func:`run_settings` merges with explicit options. The module may
 also expose ``RUN_DEFAULTS`` (the same dict before overrides).
 
 :func:`make_wave` turns the common wave options (kind, height, period, Hs, Tp, seed) into a
@@ -120,11 +122,29 @@ def build_kwargs(build: Any, given: dict[str, Any], *, owner: str,
     return given
 
 
-def run_settings(system: Any, **explicit: Any) -> dict[str, Any]:
-    """Run settings: ``system.run_defaults`` overridden by the explicit non-``None`` values."""
-    out = dict(getattr(system, "run_defaults", None) or {})
+def with_overrides(defaults: dict[str, Any] | None, **explicit: Any) -> dict[str, Any]:
+    """A copy of ``defaults`` overridden by the explicit non-``None`` values.
+
+    Parameters
+    ----------
+    defaults
+        Settings before overrides (e.g. a model's ``RUN_DEFAULTS``); not modified.
+    **explicit
+        Overrides; ``None`` means not given.
+
+    Returns
+    -------
+    dict
+        The merged settings.
+    """
+    out = dict(defaults or {})
     out.update({k: v for k, v in explicit.items() if v is not None})
     return out
+
+
+def run_settings(system: Any, **explicit: Any) -> dict[str, Any]:
+    """Run settings: ``system.run_defaults`` overridden by the explicit non-``None`` values."""
+    return with_overrides(getattr(system, "run_defaults", None), **explicit)
 
 
 def make_wave(

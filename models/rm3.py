@@ -24,7 +24,7 @@ import numpy as np
 from floatsys.bodies import Body
 from floatsys.connections import LinearPTO
 from floatsys.errors import ModelError
-from floatsys.models_loader import make_wave
+from floatsys.models_loader import make_wave, with_overrides
 from floatsys.system import System
 
 RHO = 1000.0
@@ -94,8 +94,6 @@ def build(
                     damping=pto_damping)
     system = System(bodies, hydro=hydro, wave=w, ptos=[pto], rho=RHO, g=G, coupling=coupling,
                     name="rm3")
-    run = dict(RUN_DEFAULTS)
-    run.update({k: v for k, v in dict(tf=tf, dt=dt, solver=solver, radiation=radiation).items()
-                if v is not None})
+    run = with_overrides(RUN_DEFAULTS, tf=tf, dt=dt, solver=solver, radiation=radiation)
     system.run_defaults = run
     return system

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from floatsys.bodies import Body
-from floatsys.models_loader import make_wave
+from floatsys.models_loader import make_wave, with_overrides
 from floatsys.system import System
 
 RHO = 1025.0
@@ -94,9 +94,7 @@ def build(
     w = make_wave(wave, height=height, period=period, Hs=Hs, Tp=Tp, seed=seed,
                   direction=math.pi, defaults=WAVE_DEFAULTS, g=G)
     system = System([buoy_body(hydro)], hydro=hydro, wave=w, rho=RHO, g=G, name="single_body")
-    run = dict(RUN_DEFAULTS)
-    run.update({k: v for k, v in dict(tf=tf, dt=dt, solver=solver, radiation=radiation).items()
-                if v is not None})
+    run = with_overrides(RUN_DEFAULTS, tf=tf, dt=dt, solver=solver, radiation=radiation)
     run["x0"] = {"buoy.heave": float(w.elevation(0.0, 0.0, 0.0))}
     system.run_defaults = run
     return system

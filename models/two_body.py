@@ -21,7 +21,7 @@ import numpy as np
 
 from floatsys.bodies import Body
 from floatsys.connections import Tether
-from floatsys.models_loader import load_model, make_wave
+from floatsys.models_loader import load_model, make_wave, with_overrides
 from floatsys.system import System
 
 _single = load_model(Path(__file__).with_name("single_body.py"))
@@ -101,9 +101,7 @@ def build(
                   direction=math.pi, defaults=WAVE_DEFAULTS, g=G)
     system = System([_single.buoy_body(hydro), plate_body()], hydro=hydro, wave=w,
                     tethers=[tether()], rho=RHO, g=G, name="two_body")
-    run = dict(RUN_DEFAULTS)
-    run.update({k: v for k, v in dict(tf=tf, dt=dt, solver=solver, radiation=radiation).items()
-                if v is not None})
+    run = with_overrides(RUN_DEFAULTS, tf=tf, dt=dt, solver=solver, radiation=radiation)
     run["x0"] = {"buoy.heave": float(w.elevation(0.0, 0.0, 0.0))}
     system.run_defaults = run
     return system

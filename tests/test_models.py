@@ -15,6 +15,7 @@ from floatsys.models_loader import (
     make_wave,
     model_path,
     run_settings,
+    with_overrides,
 )
 from floatsys.simulation import simulate
 from tests.conftest import OES_SPHERE_OUT, RM3_OUT, shared_file
@@ -63,6 +64,14 @@ def test_build_kwargs_keeps_given_options_and_rejects_unknown_ones():
     with pytest.raises(ModelError, match="--wave"):
         build_kwargs(catch_all, {"wave": "none"}, owner="fmu")
     assert build_kwargs(catch_all, {"wave": None}, owner="fmu") == {}
+
+
+def test_with_overrides_copies_the_defaults():
+    defaults = {"tf": 60.0, "dt": 0.1, "solver": "cvodes"}
+    run = with_overrides(defaults, tf=10.0, dt=None, solver="rk4")
+    assert run == {"tf": 10.0, "dt": 0.1, "solver": "rk4"}
+    assert defaults == {"tf": 60.0, "dt": 0.1, "solver": "cvodes"}
+    assert with_overrides(None, dt=None) == {}
 
 
 def test_make_wave():
