@@ -77,7 +77,7 @@ def load_model(name_or_path: str | os.PathLike[str]) -> ModuleType:
         raise
     if not callable(getattr(module, "build", None)):
         del sys.modules[mod_name]
-        raise ModelError(f"{path} does not define build(**overrides)", owner="model",
+        raise ModelError(f"{path} does not define build()", owner="model",
                          field="build")
     return module
 

@@ -40,7 +40,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "run",
         help="simulate a model (default: the two-body example)",
         description="Simulate a model from models/ (single_body, two_body, rm3) or a .py file "
-        "that defines build(**overrides). Options left out take the model's defaults.",
+        "that defines build() with named keyword options (wave, tf, dt, ...). Options left out "
+        "take the model's defaults.",
     )
     p.add_argument("model", nargs="?", default=DEFAULT_MODEL,
                    help=f"model name or path to a .py file (default: {DEFAULT_MODEL})")
