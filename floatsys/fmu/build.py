@@ -45,7 +45,8 @@ def compiler() -> list[str]:
 
 def compile_library(sources: list[Path], include_dir: Path, output: Path, objdir: Path, *,
                     generated: tuple[str, ...] = (), cflags: tuple[str, ...] = CFLAGS,
-                    generated_cflags: tuple[str, ...] = GENERATED_CFLAGS) -> Path:
+                    generated_cflags: tuple[str, ...] = GENERATED_CFLAGS,
+                    objects: tuple[Path, ...] = ()) -> Path:
     """Compile ``sources`` into the shared library ``output``.
 
     Parameters
@@ -63,6 +64,8 @@ def compile_library(sources: list[Path], include_dir: Path, output: Path, objdir
         ``generated_cflags``).
     cflags, generated_cflags
         Compiler flags of the other files and of the generated ones.
+    objects
+        Object files compiled before, linked in as they are.
 
     Raises
     ------
@@ -71,13 +74,13 @@ def compile_library(sources: list[Path], include_dir: Path, output: Path, objdir
     """
     output.parent.mkdir(parents=True, exist_ok=True)
     objdir.mkdir(parents=True, exist_ok=True)
-    objects = []
+    linked = [str(o) for o in objects]
     for src in sources:
         flags = generated_cflags if src.name in generated else cflags
         obj = objdir / (src.stem + ".o")
         _run([*compiler(), *flags, f"-I{include_dir}", "-c", str(src), "-o", str(obj)])
-        objects.append(str(obj))
-    _run([*compiler(), "-shared", "-fvisibility=hidden", "-o", str(output), *objects, "-lm"])
+        linked.append(str(obj))
+    _run([*compiler(), "-shared", "-fvisibility=hidden", "-o", str(output), *linked, "-lm"])
     return output
 
 

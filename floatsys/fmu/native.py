@@ -35,19 +35,21 @@ NATIVE_GENERATED_CFLAGS = ("-O2", "-march=native", "-ffp-contract=off", "-fPIC",
 HOST_FLAGS = ("-march=native",)
 
 
-def _compile(sources: list[Path], src: Path, lib: Path, obj: Path) -> Path:
-    generated = (f"{codegen.CASADI_STEM}.c", f"{codegen.NATIVE_STEM}.c")
+def _compile(sources: list[Path], src: Path, lib: Path, obj: Path,
+             objects: tuple[Path, ...]) -> Path:
+    generated = (f"{codegen.NATIVE_STEM}.c",)
     try:
         return build.compile_library(sources, src, lib, obj, generated=generated,
                                      cflags=NATIVE_CFLAGS,
-                                     generated_cflags=NATIVE_GENERATED_CFLAGS)
+                                     generated_cflags=NATIVE_GENERATED_CFLAGS, objects=objects)
     except FMUError as exc:
         if "march" not in str(exc).partition("\n")[2]:  # the compiler's messages
             raise
     drop = [f for f in NATIVE_CFLAGS if f not in HOST_FLAGS]
     drop_gen = [f for f in NATIVE_GENERATED_CFLAGS if f not in HOST_FLAGS]
     return build.compile_library(sources, src, lib, obj, generated=generated,
-                                 cflags=tuple(drop), generated_cflags=tuple(drop_gen))
+                                 cflags=tuple(drop), generated_cflags=tuple(drop_gen),
+                                 objects=objects)
 
 
 class NativeModel:
@@ -72,9 +74,11 @@ class NativeModel:
         (src / "fsys_batch.c").write_text(batch.read_text())
         codegen.generate_native_casadi(self.model, src)
         _, suffix = build.platform_dirs("2.0")
-        lib = _compile([src / f"{codegen.NATIVE_STEM}.c", src / "fsys_casadi.c",
-                        src / "fsys_core.c", src / "fsys_batch.c"], src,
-                       root / "native" / f"libfsys{suffix}", root / "native" / "obj")
+        # the FMU's object of its CasADi file (fsys_jac of the Rosenbrock solver; the largest
+        # file, tens of seconds to compile in irregular seas) is linked in as it is
+        lib = _compile([src / f"{codegen.NATIVE_STEM}.c", src / "fsys_core.c",
+                        src / "fsys_batch.c"], src, root / "native" / f"libfsys{suffix}",
+                       root / "native" / "obj", (root / "obj" / f"{codegen.CASADI_STEM}.o",))
         self._lib = ctypes.CDLL(str(lib))
         f = self._lib.fsys_batch_run
         dp = ctypes.POINTER(ctypes.c_double)
