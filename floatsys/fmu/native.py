@@ -25,11 +25,13 @@ from floatsys.fmu.variables import METHODS
 #: beside it keeps the portable build.CFLAGS), so it may use the host's instruction set;
 #: -ffp-contract=off keeps the rounding of every operation (no fused multiply-add), so the
 #: results stay those of the FMU bit for bit. Measured on the 3 h single_body run (RK4,
-#: dt = 0.1 s): 0.075 s with the FMU's flags (-O2 core, -O1 generated), 0.067 s with these;
-#: the generated files at -O2 instead of -O1 gain nothing measurable there on their own.
+#: dt = 0.1 s, hoisted model): 0.075 s with the FMU's flags, 0.067 s with these. The generated
+#: file stays at -O1: -O2 ran no faster (single_body regular 0.074 vs 0.075 s; irregular sea of
+#: 300 components 0.752 vs 0.747 s per 1080 s) and took 19.9 s instead of 12.3 s to compile
+#: in the irregular sea.
 NATIVE_CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fPIC", "-fvisibility=hidden",
                  "-std=gnu99", "-DFSYS_NATIVE")
-NATIVE_GENERATED_CFLAGS = ("-O2", "-march=native", "-ffp-contract=off", "-fPIC",
+NATIVE_GENERATED_CFLAGS = ("-O1", "-march=native", "-ffp-contract=off", "-fPIC",
                            "-fvisibility=hidden", "-std=gnu99")
 #: the host-specific flags, dropped when the compiler rejects them (older clang on arm64)
 HOST_FLAGS = ("-march=native",)
