@@ -20,8 +20,9 @@ static void capture(void *env, int status, const char *category, const char *mes
 }
 
 /* p[np], x0[nx], tol = {rtol, atol, rk4_step}; u: n x nu (row-major, held over each step) or
- * NULL; out[nout]: indices into the outputs; y: nout x (n + 1), one row per output; stats[4]: accepted, rejected,
- * ode evaluations, jacobians. Returns 0, or 3 with the error message in msg. */
+ * NULL; out[nout]: indices into the outputs; y: nout x (n + 1), one row per output;
+ * stats[4]: accepted, rejected, ode evaluations, jacobians. Returns 0, or 3 with the error
+ * message in msg. */
 __attribute__((visibility("default"))) int fsys_batch_run(
     const double *p, const double *x0, const double *tol, int method, double dt, long n,
     const double *u, const int *out, int nout, double *y, double *stats, char *msg,

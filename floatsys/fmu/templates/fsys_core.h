@@ -15,8 +15,8 @@
 #define FSYS_SZ(k) FSYS_MAX(FSYS_MAX(fsys_ode_SZ_##k, fsys_output_SZ_##k), fsys_jac_SZ_##k)
 #ifdef FSYS_NATIVE
 /* the in-process core (floatsys.fmu.native): the model with its parameter-only and time-only
- * parts hoisted
- * (fsys_pre / fsys_pret / fsys_odeq / fsys_outq, see codegen.generate_native_casadi) */
+ * parts hoisted (fsys_pre / fsys_pret / fsys_odeq / fsys_outq, see
+ * codegen.generate_native_casadi) */
 #include "fsys_native_casadi.h"
 #define FSYS_SZQ(k) FSYS_MAX(FSYS_MAX(fsys_pre_SZ_##k, fsys_pret_SZ_##k), \
                             FSYS_MAX(fsys_odeq_SZ_##k, fsys_outq_SZ_##k))
