@@ -3,7 +3,10 @@
 The library is built from the sources :func:`floatsys.fmu.export.export_fmu` generates (the same
 CasADi C code, core and embedded solvers) plus ``templates/fsys_batch.c``, so its results are
 those of the FMU's Co-Simulation interface stepped at ``dt`` with the inputs held over each step
-- without a co-simulation master in the loop.
+- without a co-simulation master in the loop. The core is compiled with ``-DFSYS_NATIVE``: it
+then evaluates the model as :func:`floatsys.fmu.codegen.generate_native_casadi` writes it, with
+the parameter-only part computed once per run and the time-only part once per distinct time;
+each operation is the same, so the numbers are the FMU's bit for bit.
 """
 
 from __future__ import annotations
