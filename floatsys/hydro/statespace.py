@@ -1,4 +1,4 @@
-"""The assembled radiation state space (``RadiationFit``) and its passivity check/enforcement.
+"""The assembled radiation state space (``RadiationFit``) and its passivity check.
 
 Contract (docs/architecture.md): ``z' = A z + B v`` with ``v`` the velocities of ``dofs``;
 ``C z`` approximates the memory integral ``mu(t) = int_0^t K(t - s) v(s) ds`` and the radiation
@@ -12,11 +12,14 @@ input and a single output. A symmetric pair K_ij = K_ji (i != j) is realised by 
 the same block, one driven by v_j feeding output i and one driven by v_i feeding output j; the
 2x2 transfer matrix [[0, h], [h, 0]] has McMillan degree 2 n, so no realisation of the coupling
 alone is leaner.
+
+The correction of a non-passive model (:func:`enforce_passivity`) lives in
+:mod:`floatsys.hydro.passivity`, the report table in :mod:`floatsys.hydro.fit_report`; both
+are re-exported here.
 """
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
@@ -25,16 +28,16 @@ import scipy.linalg as sla
 import xarray as xr
 
 from floatsys.errors import FitError
+from floatsys.hydro.passivity import (
+    PASSIVITY_TOL,
+    PassivityWarning,
+    _refine_minima,
+    enforce_passivity,
+    warn_not_passive,
+)
 
 #: Number of log-spaced frequencies of the passivity check (plus pole frequencies).
 PASSIVITY_GRID_POINTS = 1500
-#: A model whose scaled margin is above -PASSIVITY_TOL counts as passive (round-off level).
-PASSIVITY_TOL = 1e-9
-
-
-class PassivityWarning(UserWarning):
-    """The radiation model is not passive (it can add energy) and was not corrected."""
-
 
 @dataclass(frozen=True)
 class Block:
@@ -330,6 +333,8 @@ class RadiationFit:
         if self.report is None:
             return (f"radiation state space: {len(self.dofs)} DOFs, {self.n_states} states, "
                     f"passivity margin {self.passivity_margin:.3g} (no fit report)")
+        from floatsys.hydro.fit_report import report_table
+
         return report_table(self.report)
 
     def with_report(self, report: xr.Dataset) -> RadiationFit:
@@ -408,311 +413,6 @@ def assemble(
     return RadiationFit(tuple(dofs), a_full, b_full, c_full, report=report, blocks=tuple(blocks))
 
 
-def enforce_passivity(
-    fit: RadiationFit, *, max_iter: int = 50, overshoot: float = 0.1, keep_dc: bool = True
-) -> tuple[RadiationFit, int]:
-    """Make a block-structured fit passive by the smallest residue (C) perturbation.
-
-    ``G = H + H^H = 2 Re H`` is block diagonal over the groups of coupled DOFs and linear in
-    the residues (the C entries). At each iteration, every frequency of the check grid (refined
-    around the minima) where a group's scaled ``lambda_min`` is negative gives a linear
-    constraint ``u^T S G(w; C + dC) S u >= -overshoot * lambda_min`` (u: its eigenvector, S the
-    fixed diagonal scaling); the perturbation minimises
-    ``sum_pairs ||dK_ij||^2_L2 / (||K_ii||_L2 ||K_jj||_L2)`` subject to them (the L2 norms are
-    exact through each block's controllability Gramian), a least-distance problem solved by
-    NNLS. Poles are kept.
-
-    With ``keep_dc`` (default), the perturbation also satisfies the linear equalities
-    ``Re dH_ij(0) = -dC_b A_b^-1 B_b = 0`` per pair: the zero-frequency damping
-    ``B_ij(0) = int_0^inf K_ij dt`` is left as fitted (zero for :func:`fit_radiation`'s
-    fits), otherwise the correction puts a spurious damping on slow drift motions.
-
-    Parameters
-    ----------
-    fit
-        Block-structured model (from :func:`assemble`).
-    max_iter
-        Largest number of linearised correction steps.
-    overshoot
-        Each step aims past zero by this fraction of the violation.
-    keep_dc
-        Keep each pair's ``Re H(0)`` unchanged (see above).
-
-    Returns
-    -------
-    RadiationFit, int
-        The corrected model and the number of iterations used.
-
-    Raises
-    ------
-    FitError
-        The model has no block structure, or stays non-passive after ``max_iter`` iterations
-        (the message gives the remaining violation).
-    """
-    if fit.n_states and not fit.blocks:
-        raise FitError("enforce_passivity: the model has no block structure (read from a file?)")
-    pairs = sorted({blk.pair for blk in fit.blocks})
-    if not pairs:
-        return fit, 0
-    rep = {p: next(b for b in fit.blocks if b.pair == p) for p in pairs}
-    grams, norms = {}, {}
-    for p, blk in rep.items():
-        s = slice(blk.start, blk.stop)
-        a, b, c = fit.A[s, s], fit.B[s, blk.radiating:blk.radiating + 1], fit.C[blk.influenced, s]
-        wc = sla.solve_continuous_lyapunov(a, -b @ b.T)
-        grams[p] = 0.5 * (wc + wc.T)
-        norms[p] = max(float(c @ grams[p] @ c), 1e-300)
-    offsets, n_par = {}, 0
-    for p in pairs:
-        offsets[p] = n_par
-        n_par += rep[p].stop - rep[p].start
-    # perturbations are measured as y = Q^(1/2) dc, Q the Gram (L2 norm of dK per pair)
-    q_inv_half = np.zeros((n_par, n_par))
-    for p in pairs:
-        o, n = offsets[p], rep[p].stop - rep[p].start
-        # absolute change of K_ij in units of the diagonals (as S G S): a noisy small coupling
-        # is then cheaper to correct than a large diagonal kernel
-        i, j = p
-        q = grams[p] / np.sqrt(norms.get((i, i), norms[p]) * norms.get((j, j), norms[p]))
-        lam_q, vec_q = np.linalg.eigh(q)
-        lam_q = np.maximum(lam_q, 1e-12 * lam_q.max())
-        q_inv_half[o:o + n, o:o + n] = (vec_q / np.sqrt(lam_q)) @ vec_q.T
-    w_grid = fit.passivity_grid()
-    modal = {}
-    for p, blk in rep.items():
-        sl = slice(blk.start, blk.stop)
-        lam_b, v_b = np.linalg.eig(fit.A[sl, sl])
-        modal[p] = (lam_b, v_b, np.linalg.solve(v_b, fit.B[sl, blk.radiating]))
-
-    def psi_of(w: np.ndarray) -> dict:
-        # Re (i w I - A_b)^-1 B_b per pair: H_ij = C_b . psi (A and B stay fixed)
-        return {p: ((v_b[None] * (vb / (1j * w[:, None] - lam_b[None]))[:, None, :])
-                    .sum(axis=2).real) for p, (lam_b, v_b, vb) in modal.items()}
-
-    psi = psi_of(w_grid)
-    nd = len(fit.dofs)
-    cvec = np.zeros(n_par)
-    for p, blk in rep.items():
-        cvec[offsets[p]:offsets[p] + blk.stop - blk.start] = fit.C[blk.influenced,
-                                                                   blk.start:blk.stop]
-    # the steps y live in the null space of the zero-frequency rows: Re H_ij(0) = int K_ij dt
-    # stays what the fit made it (B(0) = 0 for fit_radiation), so a slow drift is not damped
-    null_y = np.eye(n_par)
-    if keep_dc:
-        psi0 = psi_of(np.zeros(1))
-        e_dc = np.zeros((len(pairs), n_par))
-        for row, p in enumerate(pairs):
-            e_dc[row, offsets[p]:offsets[p] + psi0[p].shape[1]] = psi0[p][0]
-        null_y = _null_space(e_dc @ q_inv_half)
-    groups = _coupled_groups(nd, pairs)
-
-    def re_h(psi_w: dict, c: np.ndarray) -> np.ndarray:
-        n_w = next(iter(psi_w.values())).shape[0]
-        out = np.zeros((n_w, nd, nd))
-        for p in pairs:
-            i, j = p
-            out[:, i, j] = psi_w[p] @ c[offsets[p]:offsets[p] + psi_w[p].shape[1]]
-            out[:, j, i] = out[:, i, j]
-        return out
-
-    # G = 2 Re H (symmetric model), scaled once by its diagonal maxima (dimensionless)
-    d0 = 2.0 * np.einsum("wii->wi", re_h(psi, cvec)).max(axis=0)
-    sc = np.where(d0 > 0, 1.0 / np.sqrt(np.where(d0 > 0, d0, 1.0)), 0.0)
-
-    def group_eigs(psi_w: dict, c: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        g = 2.0 * re_h(psi_w, c) * np.outer(sc, sc)[None]
-        return [(idx, *np.linalg.eigh(g[:, idx][:, :, idx])) for idx in groups]
-
-    lo_min, w_worst = 0.0, 0.0
-    exit_tol = 0.1 * PASSIVITY_TOL  # stricter than is_passive, so the result passes the check
-    for it in range(max_iter + 1):
-        eig = group_eigs(psi, cvec)
-        scale = max(float(lam[:, -1].max()) for _, lam, _ in eig)
-        # minima between grid points join the grid, so the constraints see them
-        lo_all = np.min(np.stack([lam[:, 0] for _, lam, _ in eig]), axis=0)
-        w_fine = _refine_minima(w_grid, lo_all)
-        if w_fine.size:
-            psi_fine = psi_of(w_fine)
-            lo_fine = np.min(np.stack([lam[:, 0] for _, lam, _ in group_eigs(psi_fine, cvec)]),
-                             axis=0)
-            new = lo_fine < -exit_tol * scale
-            if np.any(new):
-                w_grid = np.concatenate([w_grid, w_fine[new]])
-                order = np.argsort(w_grid, kind="stable")
-                w_grid = w_grid[order]
-                psi = {p: np.vstack([psi[p], v[new]])[order] for p, v in psi_fine.items()}
-                eig = group_eigs(psi, cvec)
-                lo_all = np.min(np.stack([lam[:, 0] for _, lam, _ in eig]), axis=0)
-        lo_min = float(lo_all.min()) / scale
-        w_worst = float(w_grid[int(np.argmin(lo_all))])
-        if lo_min >= -exit_tol:
-            c_new = fit.C.copy()
-            for blk in fit.blocks:
-                o = offsets[blk.pair]
-                c_new[blk.influenced, blk.start:blk.stop] = cvec[o:o + blk.stop - blk.start]
-            return replace(fit, C=c_new, _margin=None), it
-        if it == max_iter:
-            break
-        rows, rhs = [], []
-        for idx, lam, vec in eig:
-            # the local minima of each violating band (and its edges) carry the constraints
-            lo_g = lam[:, 0]
-            left = np.concatenate([[np.inf], lo_g[:-1]])
-            right = np.concatenate([lo_g[1:], [np.inf]])
-            viol = lo_g < -exit_tol * scale
-            inner = np.concatenate([[False], viol[:-1]]) & np.concatenate([viol[1:], [False]])
-            edge = viol & ~inner
-            bad = np.flatnonzero(viol & (((lo_g <= left) & (lo_g <= right)) | edge))
-            if bad.size == 0:
-                continue
-            u = np.zeros((bad.size, nd))
-            u[:, idx] = vec[bad, :, 0] * sc[idx][None, :]
-            gmat = np.zeros((bad.size, n_par))
-            for p in pairs:
-                i, j = p
-                weight = u[:, i] * u[:, j] * (2.0 if i == j else 4.0)
-                gmat[:, offsets[p]:offsets[p] + psi[p].shape[1]] = weight[:, None] * psi[p][bad]
-            rows.append(gmat)
-            # aim past zero by a fraction of the violation itself (scale-free, so a tiny
-            # violation far above w_max does not force a large high-frequency correction)
-            rhs.append(-(1.0 + overshoot) * lam[bad, 0])
-        g_all = np.vstack(rows) @ q_inv_half @ null_y
-        h_all = np.concatenate(rhs)
-        # rows the equality makes void (w = 0 itself: Re H(0) is fixed) cannot be met by a
-        # step; they are left out (their violation is the fit's own, below round-off there)
-        live = np.linalg.norm(g_all, axis=1) > 1e-12 * max(np.abs(g_all).max(), 1e-300)
-        cvec = cvec + q_inv_half @ null_y @ _least_distance(g_all[live], h_all[live])
-    raise FitError(
-        f"radiation fit is not passive after {max_iter} correction iterations: H + H^H has a "
-        f"negative eigenvalue of {lo_min:.3g} relative to its largest at "
-        f"w = {w_worst:.4g} rad/s; raise max_order or tolerance, or pass "
-        f"enforce_passivity=False to accept it with a warning"
-    )
-
-
-def _coupled_groups(nd: int, pairs: list[tuple[int, int]]) -> list[np.ndarray]:
-    """DOF groups coupled by fitted pairs (G is block diagonal over them)."""
-    parent = list(range(nd))
-
-    def root(k: int) -> int:
-        while parent[k] != k:
-            parent[k] = parent[parent[k]]
-            k = parent[k]
-        return k
-
-    for i, j in pairs:
-        parent[root(i)] = root(j)
-    members: dict[int, list[int]] = {}
-    for k in {i for p in pairs for i in p}:
-        members.setdefault(root(k), []).append(k)
-    return [np.array(sorted(v)) for v in members.values()]
-
-
-def _null_space(e: np.ndarray) -> np.ndarray:
-    """Orthonormal basis (columns) of the null space of e (so ||N z|| = ||z||)."""
-    n = e.shape[1]
-    if e.shape[0] == 0:
-        return np.eye(n)
-    _, sv, vh = np.linalg.svd(e, full_matrices=True)
-    rank = int(np.sum(sv > 1e-12 * max(float(sv.max()), 1e-300)))
-    return vh[rank:].T
-
-
-def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """min ||y|| subject to g y >= h (Lawson & Hanson's LDP, solved through NNLS)."""
-    from scipy.optimize import nnls
-
-    m, n = g.shape
-    e = np.vstack([g.T, h[None, :]])
-    f = np.zeros(n + 1)
-    f[-1] = 1.0
-    u, _ = nnls(e, f, maxiter=50 * (m + n))
-    r = e @ u - f
-    if abs(r[-1]) < 1e-14:
-        raise FitError("passivity enforcement: the linearised constraints are incompatible")
-    return -r[:n] / r[-1]
-
-
-def _refine_minima(w: np.ndarray, lo: np.ndarray, limit: int = 100) -> np.ndarray:
-    """Sub-grids (17 points) between the neighbours of the ``limit`` lowest local minima."""
-    order = np.argsort(w)
-    ws, ls = w[order], lo[order]
-    left = np.concatenate([[np.inf], ls[:-1]])
-    right = np.concatenate([ls[1:], [np.inf]])
-    idx = np.flatnonzero((ls <= left) & (ls <= right))
-    idx = idx[np.argsort(ls[idx])[:limit]]
-    pts = [np.linspace(ws[max(k - 1, 0)], ws[min(k + 1, ws.size - 1)], 17)[1:-1] for k in idx]
-    return np.unique(np.concatenate(pts)) if pts else np.zeros(0)
-
-
-def warn_not_passive(fit: RadiationFit) -> None:
-    """Warn loudly that a model is not passive, with the size of the violation."""
-    margin, w = fit.passivity()
-    warnings.warn(
-        f"radiation state space is NOT passive: H + H^H has a negative eigenvalue of "
-        f"{margin:.3g} relative to its largest at w = {w:.4g} rad/s (it can add energy)",
-        PassivityWarning,
-        stacklevel=3,
-    )
-
-
-def _yes(report: xr.Dataset, name: str, a: int, b: int) -> str:
-    if name not in report:
-        return "-"
-    return "yes" if bool(report[name].values[a, b]) else "NO"
-
-
-def report_table(report: xr.Dataset) -> str:
-    """Format a fit report Dataset (per pair: order, R² of K, B, A; stable; skipped)."""
-    lines = [
-        f"{'influenced':>16s} {'radiating':>16s} {'order':>5s} {'R2_K':>9s} {'R2_B':>9s} "
-        f"{'R2_A':>9s} {'stable':>6s} {'passive':>7s} {'met':>4s}"
-    ]
-    dofs_i = [str(v) for v in report["influenced_dof"].values]
-    dofs_j = [str(v) for v in report["radiating_dof"].values]
-    skipped = 0
-    for a, di in enumerate(dofs_i):
-        for b, dj in enumerate(dofs_j):
-            if b < a:
-                continue
-            if bool(report["skipped"].values[a, b]):
-                skipped += 1
-                continue
-            lines.append(
-                f"{di:>16s} {dj:>16s} {int(report['order'].values[a, b]):5d} "
-                f"{report['r2_K'].values[a, b]:9.6f} {report['r2_B'].values[a, b]:9.6f} "
-                f"{report['r2_A'].values[a, b]:9.6f} "
-                f"{'yes' if report['stable'].values[a, b] else 'NO':>6s} "
-                f"{_yes(report, 'passive', a, b):>7s} "
-                f"{'yes' if report['converged'].values[a, b] else 'no':>4s}"
-            )
-    at = report.attrs
-    iters = at.get("passivity_iterations", 0)
-    corrected = f" (after {iters} correction iterations)" if iters else ""
-    lines.append(
-        f"pairs fitted: {len(lines) - 1} (j >= i; K_ji = K_ij reuses the fit), negligible pairs "
-        f"skipped: {skipped}; states: {at.get('n_states', '?')}; passivity margin: "
-        f"{at.get('passivity_margin', float('nan')):.3g}"
-        f"{corrected}; tolerance {at.get('tolerance', float('nan')):g} (1 - R2); "
-        f"fit time {at.get('fit_time', float('nan')):.3f} s"
-    )
-    if "coupling_ratio" in report:
-        # couplings skipped as noise (fitted diagonals); the ones above 1e-3 are named
-        skip, ratio = report["skipped"].values, report["coupling_ratio"].values
-        noise = [(a, b) for a in range(len(dofs_i)) for b in range(a + 1, len(dofs_j))
-                 if skip[a, b] and not skip[a, a] and not skip[b, b]]
-        named = [f"{dofs_i[a]}/{dofs_j[b]} {ratio[a, b]:.2g}" for a, b in noise
-                 if ratio[a, b] >= 1e-3]
-        if noise:
-            lines.append(
-                f"couplings skipped as noise (peak |K_ij| / sqrt(peak K_ii K_jj) < "
-                f"{at.get('skip_threshold', float('nan')):g}): {len(noise)}"
-                + (f"; above 1e-3: {', '.join(named)}" if named else ""))
-    if "edge_poles" in report:
-        n_edge = int(np.triu(report["edge_poles"].values).sum())
-        kept = (int(np.triu(report["edge_poles_kept"].values).sum())
-                if "edge_poles_kept" in report else 0)
-        if n_edge or kept:
-            lines.append(f"band-edge poles dropped (truncation ringing near w_max): {n_edge}; "
-                         f"kept where the tolerance needs them: {kept}")
-    return "\n".join(lines)
+__all__ = ["PASSIVITY_GRID_POINTS", "PASSIVITY_TOL", "Block", "PassivityWarning", "RadiationFit",
+           "assemble", "enforce_passivity", "modal_realisation", "state_components",
+           "warn_not_passive"]
