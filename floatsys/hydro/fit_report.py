@@ -1,9 +1,145 @@
-"""The printable table of a radiation fit report (per pair: order, in-band errors, checks)."""
+"""The radiation fit report: the per-pair Dataset (:func:`build_report`) and its table."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import xarray as xr
+
+if TYPE_CHECKING:
+    from floatsys.hydro.pairfit import PairFit
+    from floatsys.hydro.statespace import RadiationFit
+
+#: A pair's block of Re H may dip this far below zero (relative) and count as passive.
+PAIR_PASSIVITY_TOL = 1e-9
+
+
+def pair_passivity(model: RadiationFit, pairs: list[tuple[int, int]]) -> np.ndarray:
+    """Per pair: 2 Re H_ii >= 0, or the 2x2 block [[ii, ij], [ij, jj]] of 2 Re H is PSD."""
+    nd = len(model.dofs)
+    out = np.ones((nd, nd), dtype=bool)
+    if model.n_states == 0:
+        return out
+    w = model.passivity_grid()
+    g = model.frequency_response(w).real
+    diag = np.einsum("wii->wi", g)
+    top = np.maximum(diag.max(axis=0), 1e-300)
+    for i, j in pairs:
+        if i == j:
+            ok = diag[:, i].min() >= -PAIR_PASSIVITY_TOL * top[i]
+        else:
+            sc = 1.0 / np.sqrt(np.array([top[i], top[j]]))
+            sub = g[:, [i, j]][:, :, [i, j]] * np.outer(sc, sc)[None]
+            ok = np.linalg.eigvalsh(sub)[:, 0].min() >= -PAIR_PASSIVITY_TOL
+        out[i, j] = out[j, i] = bool(ok)
+    return out
+
+
+#: (name, attrs) of the per-pair report variables filled from each PairFit
+_FIELDS = {
+    "order": ({"long_name": "number of poles (states of one block)"}, 0),
+    "order_full": ({"long_name": "poles of the unreduced fit (every stable pencil pole at "
+                                 "max_order, no band rule)"}, 0),
+    "err_B": ({"long_name": "largest in-band |B_fit - B| / b_scale"}, np.nan),
+    "err_A": ({"long_name": "largest in-band |A_fit - A| / a_scale"}, np.nan),
+    "err_full": ({"long_name": "in-band error (max of err_B, err_A) of the unreduced fit"},
+                 np.nan),
+    "pole_max": ({"long_name": "largest pole magnitude |p|", "units": "rad/s"}, np.nan),
+    "zeta_min": ({"long_name": "smallest damping ratio -Re p / |p|"}, np.nan),
+    "r2_K": ({"long_name": "R² of K(t) on the fit window"}, np.nan),
+    "r2_B": ({"long_name": "R² of B(w) at the data frequencies"}, np.nan),
+    "r2_A": ({"long_name": "R² of A(w) - A_inf at the data frequencies"}, np.nan),
+    "t_fit": ({"units": "s", "long_name": "length of the K(t) window the pencil saw"}, 0.0),
+    "reflected_poles": ({"long_name": "unstable pencil poles reflected"}, 0),
+    "edge_poles": ({"long_name": "band-edge poles dropped (truncation ringing near w_data)"},
+                   0),
+    "edge_poles_kept": ({"long_name": "band-edge poles in the fit (no fit without them met "
+                                      "the tolerance)"}, 0),
+}
+
+
+def _values(f: PairFit, dt: float, w_data: float) -> dict[str, float]:
+    from floatsys.hydro.pairfit import band_edge_poles
+
+    p = f.poles
+    mag = np.abs(p)
+    return {
+        "order": f.order, "order_full": f.ref_order, "err_B": f.err_b, "err_A": f.err_a,
+        "err_full": f.ref_error, "pole_max": float(mag.max()) if p.size else np.nan,
+        "zeta_min": float((-p.real / mag).min()) if p.size else np.nan,
+        "r2_K": f.r2_k, "r2_B": f.r2_b, "r2_A": f.r2_a, "t_fit": f.n_samples * dt,
+        "reflected_poles": f.reflected, "edge_poles": f.edge_poles,
+        "edge_poles_kept": int(band_edge_poles(p, w_data).sum()),
+    }
+
+
+def build_report(
+    dofs: list[str],
+    fits: dict[tuple[int, int], PairFit],
+    skipped: np.ndarray,
+    model: RadiationFit,
+    tolerance: float,
+    iterations: int,
+    irf: xr.DataArray,
+    *,
+    dt: float,
+    w_data: np.ndarray,
+    band: np.ndarray,
+) -> xr.Dataset:
+    """The fit report: a Dataset over (influenced_dof, radiating_dof).
+
+    Variables: ``order``, ``order_full`` (the unreduced fit's, see :data:`_FIELDS`),
+    ``err_B``, ``err_A`` (largest in-band errors, relative), ``err_full``, ``pole_max``
+    (rad/s), ``zeta_min``, ``r2_K``, ``r2_B``, ``r2_A``, ``t_fit`` (s), ``stable``,
+    ``passive``, ``skipped``, ``converged`` (tolerance met), ``reflected_poles``,
+    ``edge_poles``, ``edge_poles_kept``; attrs ``n_states``, ``n_states_full`` (states of the
+    unreduced fits), ``passivity_margin``, ``passivity_iterations``, ``tolerance``,
+    ``irf_report``. :func:`floatsys.hydro.prony.fit_radiation` adds ``coupling_ratio`` and
+    the attrs ``band``, ``w_data``, ``w_max`` (rad/s), ``dt`` (s), ``fit_time`` (s),
+    ``skip_threshold``, ``skipped_pairs``, ``damping_asymmetry_max``.
+    """
+    nd = len(dofs)
+    arrays = {name: np.full((nd, nd), fill, dtype=float if isinstance(fill, float) else int)
+              for name, (_, fill) in _FIELDS.items()}
+    stable = np.ones((nd, nd), dtype=bool)
+    converged = np.ones((nd, nd), dtype=bool)
+    full_states = 0
+    for (i, j), f in fits.items():
+        vals = _values(f, dt, float(w_data[i, j]))
+        full_states += f.ref_order * (1 if i == j else 2)
+        for a, b in ((i, j), (j, i)):
+            for name, v in vals.items():
+                arrays[name][a, b] = v
+            stable[a, b] = bool(np.all(f.poles.real < 0))
+            converged[a, b] = f.converged
+    pair = ("influenced_dof", "radiating_dof")
+    variables = {name: (pair, arrays[name], attrs) for name, (attrs, _) in _FIELDS.items()}
+    variables.update({
+        "band": (pair, np.asarray(band, dtype=float),
+                 {"units": "rad/s", "long_name": "upper end of the error band"}),
+        "w_data": (pair, np.asarray(w_data, dtype=float),
+                   {"units": "rad/s", "long_name": "end of the data band (poles admitted up "
+                                                   "to it)"}),
+        "stable": (pair, stable),
+        "passive": (pair, pair_passivity(model, list(fits)),
+                    {"long_name": "Re of the pair's 1x1 or 2x2 block of H is positive "
+                                  "semi-definite"}),
+        "skipped": (pair, skipped, {"long_name": "negligible pair, not fitted"}),
+        "converged": (pair, converged, {"long_name": "tolerance met (in-band errors)"}),
+    })
+    return xr.Dataset(
+        variables,
+        coords={"influenced_dof": dofs, "radiating_dof": dofs},
+        attrs={
+            "n_states": model.n_states,
+            "n_states_full": full_states,
+            "passivity_margin": model.passivity_margin,
+            "passivity_iterations": iterations,
+            "tolerance": tolerance,
+            "irf_report": irf.attrs.get("report", ""),
+        },
+    )
 
 
 def _yes(report: xr.Dataset, name: str, a: int, b: int) -> str:
@@ -12,11 +148,18 @@ def _yes(report: xr.Dataset, name: str, a: int, b: int) -> str:
     return "yes" if bool(report[name].values[a, b]) else "NO"
 
 
+def _get(report: xr.Dataset, name: str, a: int, b: int, default: float = np.nan) -> float:
+    return float(report[name].values[a, b]) if name in report else default
+
+
 def report_table(report: xr.Dataset) -> str:
-    """Format a fit report Dataset (per pair: order, R² of K, B, A; stable; skipped)."""
+    """Format a fit report Dataset: per pair the order (and the unreduced fit's), the in-band
+    errors of B and A (%), the largest pole, the smallest damping ratio, R² of K, the checks
+    and whether the tolerance is met; then what the tolerance and the band are."""
     lines = [
-        f"{'influenced':>16s} {'radiating':>16s} {'order':>5s} {'R2_K':>9s} {'R2_B':>9s} "
-        f"{'R2_A':>9s} {'stable':>6s} {'passive':>7s} {'met':>4s}"
+        f"{'influenced':>16s} {'radiating':>16s} {'order':>5s} {'full':>4s} {'err_B%':>7s} "
+        f"{'err_A%':>7s} {'full%':>6s} {'|p|max':>6s} {'zeta':>6s} {'R2_K':>9s} "
+        f"{'stable':>6s} {'passive':>7s} {'met':>4s}"
     ]
     dofs_i = [str(v) for v in report["influenced_dof"].values]
     dofs_j = [str(v) for v in report["radiating_dof"].values]
@@ -30,8 +173,12 @@ def report_table(report: xr.Dataset) -> str:
                 continue
             lines.append(
                 f"{di:>16s} {dj:>16s} {int(report['order'].values[a, b]):5d} "
-                f"{report['r2_K'].values[a, b]:9.6f} {report['r2_B'].values[a, b]:9.6f} "
-                f"{report['r2_A'].values[a, b]:9.6f} "
+                f"{int(_get(report, 'order_full', a, b, 0)):4d} "
+                f"{100 * _get(report, 'err_B', a, b):7.3f} "
+                f"{100 * _get(report, 'err_A', a, b):7.3f} "
+                f"{100 * _get(report, 'err_full', a, b):6.2f} "
+                f"{_get(report, 'pole_max', a, b):6.2f} {_get(report, 'zeta_min', a, b):6.3f} "
+                f"{report['r2_K'].values[a, b]:9.6f} "
                 f"{'yes' if report['stable'].values[a, b] else 'NO':>6s} "
                 f"{_yes(report, 'passive', a, b):>7s} "
                 f"{'yes' if report['converged'].values[a, b] else 'no':>4s}"
@@ -39,13 +186,31 @@ def report_table(report: xr.Dataset) -> str:
     at = report.attrs
     iters = at.get("passivity_iterations", 0)
     corrected = f" (after {iters} correction iterations)" if iters else ""
+    full = at.get("n_states_full")
     lines.append(
         f"pairs fitted: {len(lines) - 1} (j >= i; K_ji = K_ij reuses the fit), negligible pairs "
-        f"skipped: {skipped}; states: {at.get('n_states', '?')}; passivity margin: "
-        f"{at.get('passivity_margin', float('nan')):.3g}"
-        f"{corrected}; tolerance {at.get('tolerance', float('nan')):g} (1 - R2); "
+        f"skipped: {skipped}; states: {at.get('n_states', '?')}"
+        + (f" (unreduced fit: {full})" if full else "")
+        + f"; passivity margin: {at.get('passivity_margin', float('nan')):.3g}{corrected}; "
         f"fit time {at.get('fit_time', float('nan')):.3f} s"
     )
+    if "band" in report:
+        fitted = ~report["skipped"].values
+        bands = report["band"].values[fitted]
+        ends = report["w_data"].values[fitted]
+        def span(v: np.ndarray) -> str:
+            if not v.size:
+                return "-"
+            return f"{v.min():.3g}" if np.ptp(v) == 0 else f"{v.min():.3g}-{v.max():.3g}"
+
+        lines.append(
+            f"tolerance {at.get('tolerance', float('nan')):g}: largest in-band error of B "
+            f"(err_B, relative to sqrt(max B_ii max B_jj)) and of A (err_A, relative to "
+            f"sqrt(max A_ii max A_jj), A_inf included) over 0..{span(bands)} rad/s (per "
+            f"pair: 90 % of where its data end, {span(ends)} rad/s of data to "
+            f"{at.get('w_max', float('nan')):.3g}); met where both are below it; no pole "
+            f"above where the data end. 'full' = the unreduced fit (every stable pencil pole "
+            f"at max_order)")
     if "coupling_ratio" in report:
         # couplings skipped as noise (fitted diagonals); the ones above 1e-3 are named
         skip, ratio = report["skipped"].values, report["coupling_ratio"].values

@@ -8,6 +8,7 @@ the smallest change of its residues (the C entries), poles kept.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -23,12 +24,19 @@ if TYPE_CHECKING:
 PASSIVITY_TOL = 1e-9
 
 
+#: Weight of the full L2 norm of dK beside its in-band part when the correction is given a band.
+OUT_OF_BAND_COST = 1e-3
+#: Frequencies of the in-band norm's quadrature.
+BAND_GRID_POINTS = 400
+
+
 class PassivityWarning(UserWarning):
     """The radiation model is not passive (it can add energy) and was not corrected."""
 
 
 def enforce_passivity(
-    fit: RadiationFit, *, max_iter: int = 50, overshoot: float = 0.1, keep_dc: bool = True
+    fit: RadiationFit, *, max_iter: int = 50, overshoot: float = 0.1, keep_dc: bool = True,
+    band: float | Mapping[tuple[int, int], float] | None = None,
 ) -> tuple[RadiationFit, int]:
     """Make a block-structured fit passive by the smallest residue (C) perturbation.
 
@@ -39,7 +47,11 @@ def enforce_passivity(
     fixed diagonal scaling); the perturbation minimises
     ``sum_pairs ||dK_ij||^2_L2 / (||K_ii||_L2 ||K_jj||_L2)`` subject to them (the L2 norms are
     exact through each block's controllability Gramian), a least-distance problem solved by
-    NNLS. Poles are kept.
+    NNLS. Poles are kept. With ``band``, the norm is that of ``dH(iw)`` over ``0..band``
+    (Parseval: the part of ``||dK||^2`` that lies in the band) plus
+    :data:`OUT_OF_BAND_COST` times the full ``||dK||^2``: the correction then goes where the
+    fit is not asked to match the data (a fit made on the band is typically non-passive
+    above it, where moving it costs nothing in the band).
 
     With ``keep_dc`` (default), the perturbation also satisfies the linear equalities
     ``Re dH_ij(0) = -dC_b A_b^-1 B_b = 0`` per pair: the zero-frequency damping
@@ -56,6 +68,10 @@ def enforce_passivity(
         Each step aims past zero by this fraction of the violation.
     keep_dc
         Keep each pair's ``Re H(0)`` unchanged (see above).
+    band
+        Upper end (rad/s) of the band whose changes the correction minimises (see above),
+        one for all pairs or per fitted pair ``(i, j)``; None: all frequencies alike (the L2
+        norm of dK).
 
     Returns
     -------
@@ -80,6 +96,9 @@ def enforce_passivity(
         a, b, c = fit.A[s, s], fit.B[s, blk.radiating:blk.radiating + 1], fit.C[blk.influenced, s]
         wc = sla.solve_continuous_lyapunov(a, -b @ b.T)
         grams[p] = 0.5 * (wc + wc.T)
+        w_band = band.get(p) if isinstance(band, Mapping) else band
+        if w_band is not None:
+            grams[p] = _band_gram(a, b[:, 0], w_band) + OUT_OF_BAND_COST * grams[p]
         norms[p] = max(float(c @ grams[p] @ c), 1e-300)
     offsets, n_par = {}, 0
     for p in pairs:
@@ -207,6 +226,17 @@ def enforce_passivity(
         f"w = {w_worst:.4g} rad/s; raise max_order or tolerance, or pass "
         f"enforce_passivity=False to accept it with a warning"
     )
+
+
+def _band_gram(a: np.ndarray, b: np.ndarray, band: float) -> np.ndarray:
+    """Q with ``c Q c = (1/pi) int_0^band |c (iwI - a)^-1 b|^2 dw`` (trapezoid rule)."""
+    w = np.linspace(0.0, band, BAND_GRID_POINTS)
+    lam, v = np.linalg.eig(a)
+    vb = np.linalg.solve(v, b)
+    psi = (v[None] * (vb / (1j * w[:, None] - lam[None]))[:, None, :]).sum(axis=2)
+    dw = np.gradient(w)
+    q = np.einsum("w,wi,wj->ij", dw, psi, np.conj(psi)).real / np.pi
+    return 0.5 * (q + q.T)
 
 
 def _coupled_groups(nd: int, pairs: list[tuple[int, int]]) -> list[np.ndarray]:
