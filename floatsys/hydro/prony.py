@@ -170,7 +170,7 @@ def fit_radiation(
         after = " of the passivity-corrected model" if iterations else ""
         warnings.warn(
             f"fit_radiation: tolerance {tolerance:g} (largest in-band error{after} of B and A, "
-            f"0..{np.min(data.band):.3g}-{np.max(data.band):.3g} rad/s) not met at "
+            f"0..{np.max(data.band):.3g} rad/s) not met at "
             f"max_order={max_order} for "
             + ", ".join(not_met) + "; the best fit was kept",
             FitWarning,
