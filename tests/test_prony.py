@@ -12,8 +12,8 @@ from test_irf import exact_k, physical_kernel, synthetic_hydro
 from floatsys.errors import FitError
 from floatsys.hydro.prony import (
     FitWarning,
-    clean_poles,
     band_edge_poles,
+    clean_poles,
     fit_pair,
     fit_radiation,
     matrix_pencil_poles,

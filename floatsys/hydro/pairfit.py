@@ -3,9 +3,9 @@
 The model of a pair is ``H(s) = sum_k r_k / (s - p_k)`` (stable, conjugate-closed poles, no
 direct term), fitted so that ``H(iw) ~ B(w) + i w (A(w) - A_inf)`` in the band the data
 resolve. Its quality is the **in-band error**: ``max |B_fit - B| / b_scale`` and
-``max |A_fit - A| / a_scale`` over the data frequencies ``w <= band`` (the scales are the
-pair's size, see :func:`floatsys.hydro.prony.fit_radiation`); the pair meets ``tolerance``
-when both are at or below it.
+``max |A_fit - A| / a_scale`` over the data frequencies ``band_low <= w <= band`` (the
+scales are the pair's size, see :func:`floatsys.hydro.prony.fit_radiation`); the pair meets
+``tolerance`` when both are at or below it.
 
 Poles
     Candidates come from the matrix pencil of the sampled K(t) (order n, and the n most
@@ -30,6 +30,7 @@ from floatsys.hydro.pencil import (
     basis_freq,
     clean_poles,
     complex_residues,
+    lstsq_constrained,
     lstsq_equality,
     most_energetic,
     pencil_svd,
@@ -109,8 +110,8 @@ def admissible_poles(poles: np.ndarray, omega: np.ndarray, w_data: float) -> np.
     A resonance (complex pole ``-a + i b``) is admitted when ``b <= w_data`` (no resonance
     above the data band) and its half-width ``a`` is at least :data:`RESOLUTION` times the
     data's frequency step near ``b`` (a narrower peak falls between the data points: the
-    data do not show it, and it forces small steps on adaptive solvers). Real poles (and
-    the broad part of the model they shape) are always admitted.
+    data do not show it, and it forces small steps on adaptive solvers). No pole, real or
+    complex, faster than the last data frequency (``|p| <= omega[-1]``) is admitted.
 
     Parameters
     ----------
@@ -128,7 +129,23 @@ def admissible_poles(poles: np.ndarray, omega: np.ndarray, w_data: float) -> np.
     step = np.gradient(w) if w.size > 1 else np.array([np.inf])
     local = np.interp(im, w, step) if w.size > 1 else np.full(im.shape, np.inf)
     resolved = np.abs(p.real) >= RESOLUTION * local
-    return ~resonance | ((im <= w_data) & resolved)
+    return (np.abs(p) <= w[-1]) & (~resonance | ((im <= w_data) & resolved))
+
+
+#: Frequencies of the per-pair passivity constraint (log grid, plus the poles' frequencies).
+PASSIVE_GRID_POINTS = 200
+
+
+def passive_rows(poles: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Rows g with ``g @ coef = Re H(iw)`` on a log grid from 1/10 of the slowest pole (or
+    data frequency) to 100 times the fastest, and at each resonance's frequency (+-1 %)."""
+    mag = np.abs(poles)
+    lo = 0.1 * max(min(float(mag.min()), float(omega[0])), 1e-6)
+    hi = 100.0 * max(float(mag.max()), float(omega[-1]))
+    res = np.abs(poles.imag[poles.imag > 0])
+    w = np.unique(np.concatenate([np.geomspace(lo, hi, PASSIVE_GRID_POINTS), res,
+                                  0.99 * res, 1.01 * res]))
+    return basis_freq(poles, w).real
 
 
 def _band_errors(h: np.ndarray, omega: np.ndarray, in_band: np.ndarray, b: np.ndarray,
@@ -157,9 +174,12 @@ def fit_pair(
     w_max: float | None = None,
     edge_fallback: bool = True,
     band: float | None = None,
+    band_low: float = 0.0,
     b_scale: float | None = None,
     a_scale: float | None = None,
     relocate: bool = True,
+    passive: bool = False,
+    pencil_v: np.ndarray | None = None,
 ) -> PairFit:
     """Fit one pair at the lowest order that meets the in-band tolerance.
 
@@ -190,21 +210,29 @@ def fit_pair(
         meets it with them (True) or never use them (False).
     band
         Upper end of the error band (rad/s); default ``(1 - EDGE_FRACTION) w_max``.
+    band_low
+        Lower end of the error band (rad/s).
     b_scale, a_scale
         Scales of the B and A errors (default: the largest |B|, |A - A_inf| in the band).
     relocate
         Move the pencil's poles by vector fitting (:func:`relocate_poles`).
+    passive
+        Constrain the residues so that ``Re H(iw) >= 0`` on a frequency grid spanning the
+        poles (a diagonal pair's own passivity), so the assembled model needs little or no
+        correction afterwards (:func:`passive_rows`).
+    pencil_v
+        The right singular vectors of K's Hankel matrix (:func:`pencil_svd`), when known.
     """
     w = np.asarray(omega, dtype=float)
     w_data = float(w[-1]) if w_max is None else float(w_max)
     w_hi = (1.0 - EDGE_FRACTION) * w_data if band is None else float(band)
-    in_band = w <= w_hi
+    in_band = (w <= w_hi) & (w >= band_low)
     if not np.any(in_band):
-        in_band = w <= w[0]
+        in_band = w <= w_hi if np.any(w <= w_hi) else w <= w[0]
     sb = b_scale if b_scale else max(float(np.abs(b_data[in_band]).max()), 1e-300)
     sa = a_scale if a_scale else max(float(np.abs(a_data[in_band]).max()), 1e-300)
     t = dt * np.arange(k.size)
-    _, v = pencil_svd(k, None)
+    v = pencil_svd(k, None)[1] if pencil_v is None else pencil_v
     weight = np.where(in_band, 1.0, OUT_OF_BAND_WEIGHT)
     wu, bu, au = w, b_data, a_data
     safe_w = np.where(wu > 0, wu, np.inf)
@@ -228,8 +256,17 @@ def fit_pair(
                                   h_data.imag / h_norm / np.sqrt(wu.size)])
         else:
             lhs, rhs = basis(poles, t), k
-        return (lstsq_equality(lhs, rhs, zero_dc_row(poles)) if zero_dc
-                else np.linalg.lstsq(lhs, rhs, rcond=None)[0])
+        eq = zero_dc_row(poles) if zero_dc else np.zeros((1, lhs.shape[1]))
+        x = (lstsq_equality(lhs, rhs, eq) if zero_dc
+             else np.linalg.lstsq(lhs, rhs, rcond=None)[0])
+        if passive:
+            g = passive_rows(poles, w)
+            re_h = g @ x
+            if re_h.min() < -1e-9 * max(float(np.abs(re_h).max()), 1e-300):
+                xc = lstsq_constrained(lhs, rhs, eq, g, np.zeros(g.shape[0]))
+                if xc is not None:
+                    return xc
+        return x
 
     def candidate(poles: np.ndarray, reflected: int, n_edge: int) -> PairFit:
         coef = solve(poles)

@@ -219,7 +219,7 @@ def enforce_passivity(
         # rows the equality makes void (w = 0 itself: Re H(0) is fixed) cannot be met by a
         # step; they are left out (their violation is the fit's own, below round-off there)
         live = np.linalg.norm(g_all, axis=1) > 1e-12 * max(np.abs(g_all).max(), 1e-300)
-        cvec = cvec + q_inv_half @ null_y @ _least_distance(g_all[live], h_all[live])
+        cvec = cvec + q_inv_half @ null_y @ least_distance(g_all[live], h_all[live])
     raise FitError(
         f"radiation fit is not passive after {max_iter} correction iterations: H + H^H has a "
         f"negative eigenvalue of {lo_min:.3g} relative to its largest at "
@@ -267,7 +267,7 @@ def _null_space(e: np.ndarray) -> np.ndarray:
     return vh[rank:].T
 
 
-def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
+def least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
     """min ||y|| subject to g y >= h (Lawson & Hanson's LDP, solved through NNLS)."""
     from scipy.optimize import nnls
 

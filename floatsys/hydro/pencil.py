@@ -143,6 +143,39 @@ def lstsq_equality(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return null @ y
 
 
+def lstsq_constrained(a: np.ndarray, b: np.ndarray, c: np.ndarray, g: np.ndarray,
+                      h: np.ndarray) -> np.ndarray | None:
+    """argmin ||a x - b|| subject to c x = 0 and g x >= h (Lawson & Hanson's LSI via LDP).
+
+    Returns None when the problem is rank-deficient or the inequalities are incompatible
+    (the caller then falls back to :func:`lstsq_equality`).
+    """
+    from floatsys.errors import FitError
+    from floatsys.hydro.passivity import least_distance
+
+    _, sv, vh = np.linalg.svd(c)
+    rank = int(np.sum(sv > 1e-12 * max(sv.max(), 1e-300)))
+    null = vh[rank:].T
+    if null.shape[1] == 0:
+        return np.zeros(a.shape[1])
+    q, r = np.linalg.qr(a @ null)
+    d = np.abs(np.diag(r))
+    if d.min() <= 1e-10 * d.max():
+        return None
+    # y = r^-1 (z + q^T b): min ||z|| subject to (g N r^-1) z >= h - g N r^-1 q^T b
+    gr = np.linalg.solve(r.T, (g @ null).T).T
+    y0 = q.T @ b
+    rhs = h - gr @ y0
+    if np.all(rhs <= 0):
+        z = np.zeros_like(y0)
+    else:
+        try:
+            z = least_distance(gr, rhs)
+        except FitError:
+            return None
+    return null @ np.linalg.solve(r, z + y0)
+
+
 def r_squared(data: np.ndarray, model: np.ndarray) -> float:
     ss_tot = float(np.sum((data - data.mean()) ** 2))
     ss_res = float(np.sum((data - model) ** 2))

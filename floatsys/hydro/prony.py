@@ -48,7 +48,7 @@ from floatsys.hydro.pairfit import (
     band_edge_poles,
     fit_pair,
 )
-from floatsys.hydro.pencil import clean_poles, matrix_pencil_poles, r_squared
+from floatsys.hydro.pencil import clean_poles, matrix_pencil_poles, pencil_svd, r_squared
 from floatsys.hydro.statespace import (
     RadiationFit,
     assemble,
@@ -72,6 +72,12 @@ DECAY_FRACTION = 1e-3
 DIAGONAL_SKIP = 1e-3
 #: Upper bound of the number of samples of one pair's K(t).
 MAX_SAMPLES = 400
+#: Refits (each REFIT_FACTOR tighter) of the pairs the passivity correction pushed out of tolerance.
+REFIT_ROUNDS = 3
+#: Each refit round divides the pairs' tolerance by this.
+REFIT_FACTOR = 2.0
+#: The error band starts where a fitted diagonal damping first reaches this fraction of its peak.
+LOW_DAMPING = 1e-2
 #: A fitted diagonal damping below -NEGATIVE_DAMPING of its peak ends the data band.
 NEGATIVE_DAMPING = 1e-3
 
@@ -248,6 +254,7 @@ class _PairData:
         sub = hydro.sel(influenced_dof=dofs, radiating_dof=dofs)
         w = np.asarray(sub["omega"].values, dtype=float)
         self.dofs, self.w, self.w_max = dofs, w, float(w[-1])
+        self.svd: dict[tuple[int, int, int], np.ndarray] = {}
         dw = float(np.median(np.diff(w))) if w.size > 1 else self.w_max
         t_long_end = np.pi / dw if t_end is None else t_end
         if dt is None:
@@ -283,6 +290,11 @@ class _PairData:
         else:
             self.band = np.full((nd, nd), float(band))
             self.w_data = np.full((nd, nd), min(self.w_max, float(band) / (1.0 - EDGE_FRACTION)))
+        # below where every fitted DOF radiates less than LOW_DAMPING of its peak the body
+        # feels no waves: the fit is not scored there (a rational model cannot follow the
+        # w -> 0 behaviour of deep-water A(w), e.g. RM3 float heave at 0.02 rad/s, and there
+        # -w^2 dA is far below the restoring force)
+        self.band_low = band_low_end(w, b_diag)
         own = np.diag(self.band)
         bp = np.array([np.abs(b_diag[w <= max(own[i], w[0]), i]).max() for i in range(nd)])
         a_diag = np.einsum("wii->wi", a_tot)
@@ -292,8 +304,17 @@ class _PairData:
 
     def in_band(self, i: int, j: int) -> np.ndarray:
         """Mask of the data frequencies in pair (i, j)'s error band."""
-        mask = self.w <= self.band[i, j]
-        return mask if np.any(mask) else self.w <= self.w[0]
+        mask = (self.w <= self.band[i, j]) & (self.w >= self.band_low)
+        return mask if np.any(mask) else self.w <= max(self.band[i, j], self.w[0])
+
+
+def band_low_end(omega: np.ndarray, b_diag: np.ndarray) -> float:
+    """Lower end of the error band (rad/s): the first frequency where some diagonal damping
+    ``b_diag[:, i]`` reaches ``LOW_DAMPING`` of its peak (0 when none has a positive peak)."""
+    peak = np.abs(b_diag).max(axis=0)
+    rel = np.where(peak > 0, b_diag / np.where(peak > 0, peak, 1.0), 0.0)
+    hit = np.flatnonzero((rel >= LOW_DAMPING).any(axis=1))
+    return float(omega[hit[0]]) if hit.size else 0.0
 
 
 def data_band_end(omega: np.ndarray, b_diag: np.ndarray) -> float:
@@ -356,11 +377,15 @@ def _fit_pairs(data: _PairData, tolerance: float, max_order: int, refit: str,
 
 def _fit_one(data: _PairData, i: int, j: int, n_use: int, tolerance: float, max_order: int,
              refit: str, edge_fallback: bool = True) -> PairFit:
+    key = (i, j, n_use)
+    if key not in data.svd:  # refits reuse the pencil's SVD
+        data.svd[key] = pencil_svd(data.k[:n_use, i, j], None)[1]
     return fit_pair(
         data.k[:n_use, i, j], data.dt, data.w, data.b[:, i, j], data.a[:, i, j],
         tolerance=tolerance, max_order=max_order, refit=refit, w_max=float(data.w_data[i, j]),
-        edge_fallback=edge_fallback, band=float(data.band[i, j]), b_scale=float(data.b_scale[i, j]),
-        a_scale=float(data.a_scale[i, j]),
+        edge_fallback=edge_fallback, band=float(data.band[i, j]), band_low=data.band_low,
+        b_scale=float(data.b_scale[i, j]),
+        a_scale=float(data.a_scale[i, j]), passive=i == j, pencil_v=data.svd[key],
     )
 
 
@@ -380,25 +405,31 @@ def _passive_model(data: _PairData, fits: dict[tuple[int, int], PairFit],
         return model, 0
     met_before = {p for p, f in fits.items() if f.converged}
     _rescore(fits, model, data, tolerance)
-    # pairs that met the tolerance before the correction but not after: refit with a 4x
-    # tighter tolerance (leaves room for the correction), first without band-edge poles
-    lost = [p for p in met_before if not fits[p].converged and fits[p].order < max_order]
-    needs_edge = {p for p in lost if np.any(band_edge_poles(fits[p].poles, data.w_data[p]))}
-    for second in (False, True):
-        if second:
-            lost = [p for p in lost if p not in needs_edge]
-            needs_edge = set(lost)
+    # pairs that met the tolerance before the correction but not after: refit them with a
+    # tighter tolerance (leaves room for the correction), REFIT_ROUNDS times at most; the
+    # round whose corrected model has the smallest worst error is kept
+    best = (_worst(fits), dict(fits), model)
+    tighter = tolerance
+    for _ in range(REFIT_ROUNDS):
+        lost = [p for p in met_before if not fits[p].converged and fits[p].order < max_order]
         if not lost:
             break
-        for i, j in lost:
-            fits[(i, j)] = _fit_one(data, i, j, windows[(i, j)], tolerance / 4, max_order,
-                                    refit, edge_fallback=(i, j) in needs_edge)
+        tighter /= REFIT_FACTOR
+        # the correction spreads over the coupled pairs: refit all of a lost pair's group
+        group = _group_of(lost, fits)
+        for i, j in [p for p in fits if p in met_before and p[0] in group]:
+            fits[(i, j)] = _fit_one(data, i, j, windows[(i, j)], tighter, max_order, refit)
         model = assemble(data.dofs, {p: (f.poles, f.residues) for p, f in fits.items()})
         if not model.is_passive:
             model, more = make_passive(model, band=_bands(data, fits))
             iterations += more
         _rescore(fits, model, data, tolerance)
-        lost = [p for p in lost if not fits[p].converged]
+        if _worst(fits) < best[0]:
+            best = (_worst(fits), dict(fits), model)
+    _, kept, model = best
+    fits.clear()
+    fits.update(kept)
+    _rescore(fits, model, data, tolerance)
     if not model.is_passive:
         # the correction stops when its own (refined) grid is passive; the check refines
         # around the new minima and may still find a violation: one more correction round
@@ -408,6 +439,22 @@ def _passive_model(data: _PairData, fits: dict[tuple[int, int], PairFit],
         if not model.is_passive:
             warn_not_passive(model)
     return model, iterations
+
+
+def _group_of(pairs: list[tuple[int, int]], fits: dict[tuple[int, int], PairFit]) -> set:
+    """The DOFs coupled (through fitted pairs) to those of ``pairs``."""
+    group = {k for p in pairs for k in p}
+    grown = True
+    while grown:
+        more = {k for p in fits if p[0] != p[1] and (p[0] in group or p[1] in group)
+                for k in p}
+        grown = not more <= group
+        group |= more
+    return group
+
+
+def _worst(fits: dict[tuple[int, int], PairFit]) -> float:
+    return max(f.error for f in fits.values())
 
 
 def _bands(data: _PairData, fits: dict[tuple[int, int], PairFit]) -> dict:
