@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import pytest
@@ -29,7 +30,8 @@ def test_fit_prints_the_report_and_writes_plot_and_ss(tmp_path, capsys):
     assert model.is_passive
     # heave K(0) of the written model against the kernel it was fitted to (which includes the
     # extrapolated high-frequency tail, ~3 % above BEMIO's 96.70 * rho computed without a tail):
-    # the default 1 - R2_K <= 1e-5 bounds the error at t = 0 to well below 1 %
+    # the default fit (1 % in-band error of B and A, no pole above the data) is within 1 % at
+    # t = 0 as well
     hydro = floatsys.read_hydro(path, rho=1000.0)
     k_data = floatsys.radiation_irf(hydro, [0.0]).sel(
         influenced_dof="sphere.heave", radiating_dof="sphere.heave").values[0]
@@ -50,5 +52,33 @@ def test_fit_help_lists_options(capsys):
         main(["fit", "--help"])
     assert exc.value.code == 0
     out = capsys.readouterr().out
-    for opt in ("--rho", "--g", "--tolerance", "--max-order", "--plot", "--ss", "--skip-threshold"):
+    for opt in ("--rho", "--g", "--tolerance", "--max-order", "--plot", "--ss", "--skip-threshold",
+                "--band"):
         assert opt in out
+
+
+def test_default_tolerance_is_met_and_reported_as_met(capsys):
+    """Issue 11: at the default tolerance every fitted pair of the OES sphere reads ``met: yes``
+    and no FitWarning is raised; the report says what the tolerance means."""
+    from floatsys.hydro.prony import FitWarning
+
+    path = shared_file(OES_SPHERE_OUT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        warnings.simplefilter("error", FitWarning)
+        code = main(["fit", str(path), "--rho", "1000"])
+    out = capsys.readouterr().out
+    assert code == 0
+    rows = [ln for ln in out.splitlines() if ln.strip().startswith("sphere.")
+            and ln.split()[-1] in ("yes", "no")]
+    assert rows and all(ln.split()[-1] == "yes" for ln in rows), out
+    assert "largest in-band error of B" in out and "unreduced fit" in out
+
+
+def test_fit_band_option_sets_the_error_band(capsys):
+    path = shared_file(OES_SPHERE_OUT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        code = main(["fit", str(path), "--rho", "1000", "--band", "5"])
+    assert code == 0
+    assert re.search(r"over [0-9.]+\.\.5 rad/s", capsys.readouterr().out)

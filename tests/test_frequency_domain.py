@@ -184,8 +184,7 @@ def test_stiffness_and_mass_equal_the_ode_linearisation(sphere_hydro):
 def test_fit_variant_is_the_state_space_frequency_response(sphere_hydro):
     import floatsys
 
-    fit = floatsys.fit_radiation(sphere_hydro, dofs=["sphere.heave"], tolerance=1e-5,
-                                 max_order=12)
+    fit = floatsys.fit_radiation(sphere_hydro, dofs=["sphere.heave"])
     from floatsys.bodies import Body
     from floatsys.system import System
 

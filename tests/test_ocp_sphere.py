@@ -11,9 +11,9 @@ Tolerance basis, two comparisons per case:
   the transcription and IPOPT errors remain: periodic Legendre collocation, d = 3, 20 intervals
   per period, (w h)^6 = (pi / 10)^6 ~ 1e-3 before its small error constant (measured ~5e-8);
   1e-5 is asserted;
-- against the hydro data themselves: the fit's impedance error adds; with fit tolerance
-  1 - R^2 <= 1e-5 (order 6) it is <= 0.14 % in B at these frequencies and the issue's 0.5 % is
-  asserted (measured <= 0.06 % in b_opt).
+- against the hydro data themselves: the fit's impedance error adds; with the default fit
+  (largest in-band error of B and A 1 %, order 5) it is <= 0.12 % of the peak B in the band
+  and the issue's 0.5 % is asserted.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def sphere():
     hydro = fs.read_hydro(shared_file(OES_SPHERE_OUT), rho=1000.0)
     name = str(hydro["body"].values[0])
     label = f"{name}.heave"
-    fit = fs.fit_radiation(hydro, dofs=[label], tolerance=1e-5, max_order=12)
+    fit = fs.fit_radiation(hydro, dofs=[label])
     return hydro, name, label, fit
 
 

@@ -128,18 +128,17 @@ def test_energy_is_non_increasing_with_only_instantaneous_damping(solver):
 
 
 def test_solvers_and_radiation_paths_agree_on_a_coupled_run(hydro):
-    """Surge/heave/pitch with 30+ radiation states, a surge line and a pitch damper, in a
+    """Surge/heave/pitch with 20+ radiation states, a surge line and a pitch damper, in a
     regular wave with ramp: cvodes vs idas (both rtol 1e-8) and rk4 at dt = 0.02 s agree to
     1e-5 of the motion; the convolution path differs from the state space by the fit error
-    (fit at 1 - R^2 <= 1e-5: < 0.5 % of the largest motion, transients included) plus the
-    trapezoid's O((w dt)^2 / 12) ~ 6e-5."""
+    (default fit, in-band error <= 1 %: < 0.5 % of the largest motion, transients included)
+    plus the trapezoid's O((w dt)^2 / 12) ~ 6e-5."""
     import floatsys
     from floatsys.connections import LinearPTO
     from floatsys.simulation import simulate
     from floatsys.waves import RegularWave
 
-    fit = floatsys.fit_radiation(hydro, dofs=[f"sphere.{d}" for d in DOFS], tolerance=1e-5,
-                                 max_order=12)
+    fit = floatsys.fit_radiation(hydro, dofs=[f"sphere.{d}" for d in DOFS])
     system = _sphere(hydro, wave=RegularWave(1.0, 5.0, ramp_time=10.0, g=9.81), fit=fit,
                      ptos=[LinearPTO("line", "sphere", dof_a="surge", stiffness=1e4, damping=3e4),
                            LinearPTO("pd", "sphere", dof_a="pitch", damping=8e5)])

@@ -19,10 +19,13 @@ direct convolution (RK4 + trapezoid, dt = T / 100, at most 0.04 s for the buoy).
 no drag, no tether.
 
 Tolerances (complex amplitude, so phase is included: ``|X_sim - X_fd| / |X_fd|``):
-- against the hydro data's RAO: the issue's 0.5 %. Error budget: the state-space fit
-  (1 - R^2 <= 1e-5 per pair, max order 12) changes A(w), B(w) by <= 0.2 % of the impedance near
-  resonance; the convolution's trapezoid error is O((w dt)^2 / 12) ~ 3e-4 and the IRF transform
-  (tail treatment) adds ~1e-4.
+- against the hydro data's RAO: the issue's 0.5 %, and 0.2 % for the sphere's state-space path
+  (``SPHERE_SS_TOL``), which the data allow. Error budget: the default state-space fit (largest
+  in-band error of B and A 1 % per pair) keeps the fitted model's RAO within 0.03 % (sphere
+  heave), 0.13 % (sphere surge/heave/pitch) and 0.37 % (buoy pitch) of the data's
+  (``FrequencyDomainModel.from_system(..., radiation="fit")`` vs ``"data"``, at the test
+  frequencies); the convolution's trapezoid error is O((w dt)^2 / 12) ~ 3e-4 and the IRF
+  transform (tail treatment) adds ~1e-4.
 - state space against its own fit's RAO (``radiation="fit"``), which leaves only the integrator
   (rtol 1e-6) and the transient left after 25 periods beyond a 5-period ramp: 2e-4.
 Amplitudes by least squares over the last 3 whole periods (mean fitted; surge with a drift).
@@ -47,6 +50,8 @@ RAMP_PERIODS = 5
 STEPS_PER_PERIOD = 100
 FIT_PERIODS = 3
 RAO_TOL = 5e-3
+#: the sphere's state space against the data's RAO (fit error <= 0.13 % + integrator 2e-4)
+SPHERE_SS_TOL = 2e-3
 FIT_TOL = 2e-4
 HEAVE_OMEGAS = (0.6, 0.8, 1.0, 1.2, 1.35, 1.45, 1.6, 1.9, 2.4)
 COUPLED_OMEGAS = (0.4, 0.7, 1.0, 1.2, 1.3, 1.45, 1.7, 2.5)
@@ -74,15 +79,14 @@ def hydro():
 def heave_fit(hydro):
     import floatsys
 
-    return floatsys.fit_radiation(hydro, dofs=["sphere.heave"], tolerance=1e-5, max_order=12)
+    return floatsys.fit_radiation(hydro, dofs=["sphere.heave"])
 
 
 @pytest.fixture(scope="module")
 def coupled_fit(hydro):
     import floatsys
 
-    return floatsys.fit_radiation(hydro, dofs=[f"sphere.{d}" for d in COUPLED_DOFS],
-                                  tolerance=1e-5, max_order=12)
+    return floatsys.fit_radiation(hydro, dofs=[f"sphere.{d}" for d in COUPLED_DOFS])
 
 
 def _system(hydro, fit, omega: float, dofs: tuple[str, ...]):
@@ -183,7 +187,7 @@ def buoy():
         body = dataclasses.replace(single.buoy_body(data), drag_coefficient=(0.0, 0.0, 0.0),
                                    wind_drag_coefficient=(0.0, 0.0, 0.0))
         labels = [f"{body.hydro_body}.{d}" for d in body.active_dofs]
-        fit = floatsys.fit_radiation(data, dofs=labels, tolerance=1e-5, max_order=12)
+        fit = floatsys.fit_radiation(data, dofs=labels)
     return single, data, body, fit
 
 
@@ -213,7 +217,7 @@ def compare_buoy(buoy, omega: float) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("omega", HEAVE_OMEGAS)
 def test_sphere_heave_steady_state_equals_the_rao(hydro, heave_fit, omega):
     r = compare(hydro, heave_fit, omega, ("heave",))
-    assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
+    assert _rel(r["state_space"], r["truth"]).max() < SPHERE_SS_TOL, r
     assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
 
@@ -241,7 +245,7 @@ def test_the_heave_frequencies_span_the_resonance(hydro, heave_fit):
 @pytest.mark.parametrize("omega", COUPLED_OMEGAS)
 def test_sphere_surge_heave_pitch_steady_state_equals_the_rao(hydro, coupled_fit, omega):
     r = compare(hydro, coupled_fit, omega, COUPLED_DOFS)
-    assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
+    assert _rel(r["state_space"], r["truth"]).max() < SPHERE_SS_TOL, r
     assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
 
@@ -294,8 +298,7 @@ def _print_table() -> None:  # pragma: no cover
     print(f"{'case':18s} {'T s':>6s} {'DOF':6s} {'|X| FD':>9s} {'|X| SS':>9s} {'|X| conv':>9s} "
           f"{'err SS':>8s} {'err conv':>8s}")
     for name, dofs, omegas in cases:
-        fit = floatsys.fit_radiation(data, dofs=[f"sphere.{d}" for d in dofs], tolerance=1e-5,
-                                     max_order=12)
+        fit = floatsys.fit_radiation(data, dofs=[f"sphere.{d}" for d in dofs])
         for omega in omegas:
             r = compare(data, fit, omega, dofs)
             for i, dof in enumerate(dofs):
@@ -314,8 +317,7 @@ def _print_table() -> None:  # pragma: no cover
         body = dataclasses.replace(single.buoy_body(data), drag_coefficient=(0.0, 0.0, 0.0),
                                    wind_drag_coefficient=(0.0, 0.0, 0.0))
         fit = floatsys.fit_radiation(data, dofs=[f"{body.hydro_body}.{d}"
-                                                 for d in body.active_dofs],
-                                     tolerance=1e-5, max_order=12)
+                                                 for d in body.active_dofs])
     grid = data["omega"].values
     for nominal in BUOY_OMEGAS:
         omega = float(grid[np.argmin(np.abs(grid - nominal))])

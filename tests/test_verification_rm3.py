@@ -15,9 +15,10 @@ and ours alike (half the peak-to-peak of WEC-Sim's curves gives README's printed
 Tolerances: against WEC-Sim, 0.5 % of the wave amplitude (6.25 mm; WEC-Sim's own regular and
 CIC variants differ by 3.4 mm in the float); against the frequency domain of the data, the
 issue's 0.5 % of each body's amplitude, for the convolution path and for the state-space path
-with a fit at 1 - R^2 <= 1e-5. The model as shipped uses the default fit (1 - R^2 <= 1e-5),
-whose RAO is within 0.13 % of the data's; its state-space run is checked
-against its own fit's frequency domain (integration and transient only: 1e-3).
+with the default fit. The model as shipped uses the default fit (largest
+in-band error of B and A 1 %), whose RAO is within 0.15 % of the data's at 8 s (0.26 % over
+0.3-2 rad/s); its state-space run is checked against its own fit's frequency domain
+(integration and transient only: 1e-3).
 """
 
 from __future__ import annotations
@@ -118,15 +119,9 @@ def _with_fit(system, fit, name: str):
 
 @pytest.fixture(scope="module")
 def tight(rm3):
-    """The RM3 systems with a radiation fit at 1 - R^2 <= 1e-5 (instead of the default 1e-3)."""
-    import floatsys
-
-    out = {}
-    for c, system in rm3.items():
-        fit = floatsys.fit_radiation(system.hydro, dofs=list(system.dofs), tolerance=1e-5,
-                                     max_order=12)
-        out[c] = _with_fit(system, fit, f"rm3_tight_{c}")
-    return out
+    """The RM3 systems as shipped: their default fit (largest in-band error of B and A 1 %)
+    is the accurate one (before 2026-12-18 this fixture refitted at 1 - R^2 of K <= 1e-5)."""
+    return rm3
 
 
 @pytest.mark.parametrize("radiation", ["state_space", "convolution"])
@@ -145,28 +140,31 @@ def test_uncoupled_matches_wecsim_constant_coefficients_and_convolution(rm3, run
 
 
 @pytest.mark.parametrize("coupling", [False, True])
-def test_state_space_with_a_tight_fit_is_within_half_a_percent(tight, coupling):
-    """With 1 - R^2 <= 1e-5 the state-space steady state meets the issue's 0.5 % against the
+def test_state_space_with_a_tight_fit_is_within_half_a_percent(tight, runs, coupling):
+    """With the default fit the state-space steady state meets the issue's 0.5 % against the
     frequency domain of the data (12 x 12 data with coupling; diagonal blocks without)."""
     system = tight[coupling]
-    ours = floatsys_amplitudes(system, "state_space")
+    ours = runs[(coupling, "state_space")]
     truth = _truth(system)
     assert (np.abs(ours - truth) / np.abs(truth)).max() < FD_TOL, (ours, truth)
 
 
 def test_wecsim_state_space_variant_differs_by_its_fit(rm3, tight, runs):
     """WEC-Sim's ``regularSS`` float heave is 2 % above the other two variants and the
-    frequency domain. A fit made to BEMIO's acceptance criterion (R^2 of K >= 0.95, order
-    <= 10) moves floatsys's float by more than 1 % the same way, while a tight fit stays
-    within 0.1 %: the SS variant differs by its low-order radiation fit, not by the dynamics."""
+    frequency domain. A fit near BEMIO's acceptance criterion (R^2 of K >= 0.95, order
+    <= 10: here a 20 % in-band tolerance, R^2 of K 0.956, 4 states) moves floatsys's float by
+    more than 1 % the same way, while a tight fit stays within 0.1 %: the SS variant differs by
+    its low-order radiation fit, not by the dynamics."""
     import floatsys
 
     ss_ref, _ = wecsim_amplitudes("regularSS")
     truth = abs(_truth(rm3[False])[0])
     assert ss_ref[0] - abs(runs[(False, "convolution")][0]) > WECSIM_TOL
     base = rm3[False]
-    rough = floatsys.fit_radiation(base.hydro, dofs=list(base.dofs), tolerance=0.05,
-                                   max_order=10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the rough fit's passivity correction may cost more
+        rough = floatsys.fit_radiation(base.hydro, dofs=list(base.dofs), tolerance=0.2,
+                                       max_order=10)
     rough_float = abs(_truth(_with_fit(base, rough, "rm3_rough_fit"), "fit")[0])
     assert rough_float / truth - 1 > 0.01
     assert abs(_truth(tight[False], "fit")[0]) / truth - 1 == pytest.approx(0.0, abs=1e-3)
@@ -212,10 +210,9 @@ def _print_table() -> None:  # pragma: no cover
             print(f"{'floatsys ' + rad + ', ' + tag:34s} {a[0]:8.4f} {a[1]:8.4f}")
         import floatsys
 
-        fit = floatsys.fit_radiation(system.hydro, dofs=list(system.dofs), tolerance=1e-5,
-                                     max_order=12)
+        fit = floatsys.fit_radiation(system.hydro, dofs=list(system.dofs), tolerance=2.5e-3)
         a = np.abs(floatsys_amplitudes(_with_fit(system, fit, "tight"), "state_space"))
-        print(f"{'floatsys SS tight fit, ' + tag:34s} {a[0]:8.4f} {a[1]:8.4f}")
+        print(f"{'floatsys SS fit at 2.5e-3, ' + tag:34s} {a[0]:8.4f} {a[1]:8.4f}")
 
 
 if __name__ == "__main__":

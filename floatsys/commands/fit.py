@@ -14,15 +14,21 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "fit",
         help="fit the radiation memory (state space) and print the fit report",
-        description="Fit K(t) of every DOF pair with matrix-pencil state-space models, check "
-        "passivity and print the per-pair report.",
+        description="Fit B(w) and A(w) - A_inf of every DOF pair with a state-space model "
+        "(matrix-pencil poles moved by vector fitting, only poles the data show), make it "
+        "passive and print the per-pair report: order (and the unreduced fit's), the in-band "
+        "errors, the largest pole, the smallest damping ratio and whether the tolerance is met.",
     )
     p.add_argument("file", help="hydro file: WAMIT .out / numeric set, Capytaine .nc, BEMIO .h5")
     p.add_argument("--rho", type=float, default=None, help="water density (kg/m^3)")
     p.add_argument("--g", type=float, default=None, help="gravity (m/s^2)")
     # defaults are fit_radiation's own (None = not given), so the CLI cannot drift from them
     p.add_argument("--tolerance", type=float, default=None,
-                   help="required 1 - R^2 of K(t) per pair (default: fit_radiation's)")
+                   help="largest in-band error of B and of A per pair, relative to the pair's "
+                   "damping and added-mass scales (default: fit_radiation's, 0.01)")
+    p.add_argument("--band", type=float, default=None, metavar="W",
+                   help="upper end of the error band (rad/s; default: 90 %% of where the "
+                   "data end)")
     p.add_argument("--max-order", type=int, default=None,
                    help="largest order per pair (default: fit_radiation's)")
     p.add_argument("--skip-threshold", type=float, default=None,
@@ -44,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
     hydro = read_hydro(args.file, rho=args.rho, g=args.g)
     given = {"tolerance": args.tolerance, "max_order": args.max_order,
-             "skip_threshold": args.skip_threshold}
+             "skip_threshold": args.skip_threshold, "band": args.band}
     fit = fit_radiation(hydro, enforce_passivity=not args.no_passivity,
                         **{k: v for k, v in given.items() if v is not None})
     print(f"{args.file}: radiation state-space fit")

@@ -206,11 +206,13 @@ def report_table(report: xr.Dataset) -> str:
         lines.append(
             f"tolerance {at.get('tolerance', float('nan')):g}: largest in-band error of B "
             f"(err_B, relative to sqrt(max B_ii max B_jj)) and of A (err_A, relative to "
-            f"sqrt(max A_ii max A_jj), A_inf included) over 0..{span(bands)} rad/s (per "
-            f"pair: 90 % of where its data end, {span(ends)} rad/s of data to "
-            f"{at.get('w_max', float('nan')):.3g}); met where both are below it; no pole "
-            f"above where the data end. 'full' = the unreduced fit (every stable pencil pole "
-            f"at max_order)")
+            f"sqrt(max A_ii max A_jj), A_inf included) over "
+            f"{at.get('band_low', 0.0):.3g}..{span(bands)} rad/s (from where the body "
+            f"radiates to 90 % of where the data end: {span(ends)} rad/s of data to "
+            f"{at.get('w_max', float('nan')):.3g}); met where both are below it. No resonance "
+            f"above where the data end, none narrower than the data resolve, no pole faster "
+            f"than the last data frequency. 'full' = the unreduced fit (every stable pencil "
+            f"pole at max_order)")
     if "coupling_ratio" in report:
         # couplings skipped as noise (fitted diagonals); the ones above 1e-3 are named
         skip, ratio = report["skipped"].values, report["coupling_ratio"].values

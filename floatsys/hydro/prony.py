@@ -190,6 +190,7 @@ def fit_radiation(
     report.attrs.update({
         "skip_threshold": skip_threshold, "skipped_pairs": "; ".join(skip_notes),
         "dt": data.dt, "damping_asymmetry_max": data.asymmetry, "w_max": data.w_max,
+        "band_low": data.band_low,
         "fit_time": time.perf_counter() - start_clock,
     })
     return model.with_report(report)
