@@ -1,36 +1,45 @@
 """Benchmark of the radiation state-space fit on the real hydro files.
 
-Run from the repository root::
+Run from the repository root (``PYTHONPATH`` so that the worktree's floatsys is measured)::
 
-    python benchmarks/bench_fit.py [--max-order N] [--tolerance T]
+    PYTHONPATH=$PWD python benchmarks/bench_fit.py [--max-order N] [--tolerance T] [--dofs ...]
 
-Prints one row per case: pairs fitted, total states, worst R² of K(t), B(w) and A(w) - A_inf
-over the fitted pairs, the passivity margin, the fit time (wall clock, one run, reading the
-file excluded), the slowest and fastest pole (|p|, rad/s) and the smallest damping ratio
--Re p / |p| of the model (light poles near the end of the data band set the step size of
-adaptive solvers). Cases whose file is absent are listed as skipped. ``--dofs`` restricts
-every case to the DOFs with those names (e.g. ``surge heave pitch``, as models/single_body.py).
+Prints one row per case: pairs fitted, total states, ``full`` (the states the unreduced fits
+would have: every stable pencil pole at max_order, no band rule), the worst in-band error of B
+and A over the fitted pairs (%, what ``tolerance`` bounds), how many pairs meet the tolerance,
+the worst R² of K(t), the passivity margin, the fit time (wall clock, one run, reading the file
+excluded), the slowest and fastest pole (|p|, rad/s) and the smallest damping ratio -Re p / |p|
+(light or fast poles set the step size of adaptive solvers). Cases whose file is absent are
+listed as skipped. ``--dofs`` restricts every case to the DOFs with those names (e.g.
+``surge heave pitch``, as models/single_body.py; ``heave``: RM3's float and spar heave, as
+models/rm3.py).
 
-Measured (2026-12-13, shared 2-core machine, so fit times vary by ~2x; "before" is commit
-08b09d1, "after" adds the noise-coupling skip at 5e-2 and the band-edge pole rule):
+Measured 2026-12-18 on the shared 2-core machine (load ~10, so fit times vary by 2-5x).
+"before" is commit 21f93d4 (tolerance 1 - R² of K <= 1e-5, max_order 10, same benchmark),
+"after" the in-band tolerance 1e-2 (max_order 12), before -> after; met = pairs meeting
+their own tolerance::
 
-    case                   states  min R2_K  passivity  fit s  |p| min..max  zeta min
-    OES sphere   before        36   0.99944   1.10e-09   0.13   0.95..3.57     0.463
-                 after         36   0.99944   1.10e-09   0.22   0.95..3.57     0.463
-    RM3 12 DOF   before       171   0.99910  -2.29e-11   0.74   0.34..5.38     0.076
-                 after        171   0.99910  -1.97e-11   1.46   0.34..5.38     0.076
-    IEA-15 semi  before        96   0.99143  -1.07e-16   0.25   0.49..4.65     0.0031
-                 after         95   0.99143  -1.07e-16   0.25   0.41..1.83     0.0124
-    buoy 6 DOF   before       198  -1.31822  -5.06e-12   2.11   2.24..22.6     0.0023
-                 after         60   0.99844   7.14e-10   0.23   2.24..11.1     0.0058
-    buoy s/h/p   before        72  -0.02149   1.32e-08   0.21   2.24..13.0     0.0023
-                 after         30   0.99943   7.14e-10   0.15   2.24..11.1     0.250
+    case         dofs   states      |p| max       zeta min       met
+    OES sphere   6      77 -> 45    12.8 -> 2.73  0.047 -> 0.42  7/7 -> 7/7
+    OES sphere   s/h/p  41 -> 25    12.8 -> 2.73  0.047 -> 0.42  4/4 -> 4/4
+    OES sphere   heave   5 -> 5     2.32 -> 2.32  0.73 -> 0.73   1/1 -> 1/1
+    buoy         6      78 -> 55    12.8 -> 9.12  0.0051 -> 0.31 0/7 -> 7/7
+    buoy         s/h/p  41 -> 31    12.8 -> 7.20  0.0051 -> 0.31 0/4 -> 4/4
+    buoy         heave   8 -> 7     9.35 -> 9.24  0.0051 -> 0.015 0/1 -> 0/1
+    RM3          12    303 -> 241   5.71 -> 2.62  0.038 -> 0.017 5/23 -> 5/23
+    RM3          s/h/p 168 -> 163   5.71 -> 5.18  0.038 -> 0.064 4/13 -> 3/13
+    RM3          heave  35 -> 44    5.22 -> 4.94  0.50 -> 0.072  3/3 -> 3/3
+    IEA-15 semi  6      98 -> 104   4.15 -> 1.89  0.0030 -> 0.017 0/8 -> 1/8
+    IEA-15 semi  s/h/p  48 -> 52    4.15 -> 2.26  0.0030 -> 0.017 0/4 -> 1/4
 
-(buoy s/h/p: ``--dofs surge heave pitch``, the DOFs of models/single_body.py; its negative
-R2 before came from fitting the 0.4-0.6 % noise couplings surge-heave and heave-pitch. The
-6-DOF buoy's remaining light poles, 9.3-9.4 rad/s in sway-roll, come from the roll data, whose
-damping is negative by up to 35 % of its peak. RM3 keeps its 5.36 rad/s pole pair in two
-float-spar couplings because no fit without it meets the tolerance.)
+Worst in-band error (after): sphere 0.37 %, buoy 0.96 % (6 DOF) and 0.39 % (s/h/p), RM3 heave
+0.89 %. Not met: RM3 with surge/pitch (4.1-4.2 %; its symmetrised damping is itself non-passive,
+-3.6 % at 2.96 rad/s, so the correction moves B in the band by that much), IEA-15 surge/sway
+(8.7 %: the multi-column ripples of B need more than 12 poles), the buoy's heave alone (1.9 %:
+its data are clean to 10.7 rad/s and carry a noise bump near 9.5 rad/s that a pole follows; with
+surge and pitch the data band ends at 6.4 rad/s, where pitch damping turns negative). RM3 heave
+has more states than before (the coupled heave data are non-passive by 0.4 % at 1.5 rad/s: the
+correction and the refits that keep the in-band error below 1 % cost 9 states).
 
 BLAS runs single-threaded unless OPENBLAS_NUM_THREADS / OMP_NUM_THREADS are set: the fit is a
 sequence of small dense problems, and on a shared, loaded machine OpenBLAS threads contend
@@ -101,8 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     given = {"tolerance": args.tolerance, "max_order": args.max_order,
              "skip_threshold": args.skip_threshold}
     options = {k: v for k, v in given.items() if v is not None}
-    header = (f"{'case':<22s} {'dofs':>4s} {'pairs':>5s} {'states':>6s} {'min R2_K':>9s} "
-              f"{'min R2_B':>9s} {'min R2_A':>9s} {'passivity':>10s} {'fit s':>7s} "
+    header = (f"{'case':<22s} {'dofs':>4s} {'pairs':>5s} {'states':>6s} {'full':>5s} "
+              f"{'err %':>6s} {'met':>5s} {'min R2_K':>9s} {'passivity':>10s} {'fit s':>7s} "
               f"{'|p| min':>7s} {'|p| max':>7s} {'zeta min':>8s}  notes")
     shown = ", ".join(f"{k}={v:g}" for k, v in options.items()) or "fit_radiation defaults"
     print(shown + (f", dofs {' '.join(args.dofs)}" if args.dofs else ""))
@@ -127,14 +136,14 @@ def main(argv: list[str] | None = None) -> int:
         fitted = ~rep["skipped"].values
         upper = np.triu(np.ones_like(fitted, dtype=bool))
         pairs = int((fitted & upper).sum())
-        not_met = int(((~rep["converged"].values) & fitted & upper).sum())
-        worst = {k: float(np.nanmin(rep[k].values[fitted])) for k in ("r2_K", "r2_B", "r2_A")}
-        notes = [n for n in (note, f"{not_met} pairs below tolerance" if not_met else "",
-                             f"{len(caught)} warnings" if caught else "") if n]
+        met = int((rep["converged"].values & fitted & upper).sum())
+        err = float(np.nanmax(np.maximum(rep["err_B"].values, rep["err_A"].values)[fitted]))
+        worst_k = float(np.nanmin(rep["r2_K"].values[fitted]))
+        notes = [n for n in (note, f"{len(caught)} warnings" if caught else "") if n]
         print(f"{name:<22s} {len(fit.dofs):4d} {pairs:5d} {fit.n_states:6d} "
-              f"{worst['r2_K']:9.5f} {worst['r2_B']:9.5f} {worst['r2_A']:9.4f} "
-              f"{fit.passivity_margin:10.2e} {elapsed:7.2f} {mag.min():7.3f} {mag.max():7.2f} "
-              f"{zeta:8.4f}  {'; '.join(notes)}")
+              f"{rep.attrs.get('n_states_full', 0):5d} {100 * err:6.2f} {met:2d}/{pairs:<2d} "
+              f"{worst_k:9.5f} {fit.passivity_margin:10.2e} {elapsed:7.2f} {mag.min():7.3f} "
+              f"{mag.max():7.2f} {zeta:8.4f}  {'; '.join(notes)}")
     return 0
 
 
