@@ -175,7 +175,7 @@ SPEC["fit_radiation"] = (_fit, {
     "hydro": ["abc", 3], "dofs": [["nope.heave"], "abc"], "tolerance": POSITIVE,
     "max_order": [0, -1, 2.5, "abc"], "t_end": POSITIVE, "dt": POSITIVE,
     "method": ["bogus"], "skip_threshold": NONNEG, "enforce_passivity": FLAG,
-    "refit": ["bogus"], "tail": ["bogus"],
+    "refit": ["bogus"], "tail": ["bogus"], "band": [*POSITIVE, 1e6],
 }, {})
 
 

@@ -289,13 +289,23 @@ def test_rm3_heave_pair_passivity_check_on_refined_grid():
 def test_example_buoy_heave_order_vs_reference():
     """DESIGN reference (2.5 m cylinder heave, matrix pencil): R² 0.9998 at order 4, 0.99999 at 6.
 
-    The project's own Capytaine run of that buoy has negative damping of 3 % of the peak at the
-    top of its band (clipped) and a low-level ringing of K that no low-order model follows: the
-    R² of this data levels off near 0.9999 (for any window length or constraint), so order 6
-    is required to reach the reference's order-4 figure, and order 4 to be within 10x of its
-    deficit.
+    The reference is about the pencil itself: K(t) of the project's own Capytaine run of that
+    buoy, pencil poles of order n, residues by least squares on K with int K dt = 0. Those data
+    have negative damping of 3 % of the peak at the top of their band (clipped) and a low-level
+    ringing of K that no low-order model follows: R² levels off near 0.9999, so order 6 is
+    required to reach the reference's order-4 figure, and order 4 to be within 5x of its
+    deficit. (fit_radiation chooses its order on the in-band error of B and A instead.)
     """
     from conftest import REPO
+
+    from floatsys.hydro.irf import radiation_irf
+    from floatsys.hydro.pencil import (
+        basis,
+        lstsq_equality,
+        most_energetic,
+        r_squared,
+        zero_dc_row,
+    )
 
     path = REPO / "wamit_results" / "buoy" / "buoy.1"
     if not path.exists():
@@ -306,17 +316,26 @@ def test_example_buoy_heave_order_vs_reference():
         warnings.simplefilter("ignore")
         hydro = read_hydro(path, rho=1025.0, g=9.81)
         heave = [str(d) for d in hydro["influenced_dof"].values if str(d).endswith(".heave")]
-        r2 = {}
-        for order in (4, 6):
-            # the reference figures are R² of a K(t) fit over the whole data band: residues
-            # on K (refit="time"), poles admitted up to the last frequency
-            fit = fit_radiation(hydro, dofs=heave, max_order=order, tolerance=1e-9,
-                                refit="time", band=float(hydro["omega"][-1]))
-            assert int(fit.report["order"][0, 0]) == order
-            r2[order] = float(fit.report["r2_K"][0, 0])
-    # (the candidate of each order is now chosen on the in-band error of B and A, not on R²
-    # of K: order 4 lands at 1 - R² = 1.3e-3 here, 6.5x the reference's deficit)
-    assert 1 - r2[4] < 10 * (1 - 0.9998)
+        sub = hydro.sel(influenced_dof=heave, radiating_dof=heave)
+        # fit_radiation's sampling: Nyquist at 2 w_max, 400 samples, window to where |K|
+        # falls below 1e-3 of its peak (+20 %)
+        dt = np.pi / (2 * float(hydro["omega"][-1]))
+        k = radiation_irf(sub, dt * np.arange(400)).values[:, 0, 0]
+        k = k[:int(1.2 * (np.flatnonzero(np.abs(k) > 1e-3 * np.abs(k).max())[-1] + 1))]
+        t = dt * np.arange(k.size)
+    def r2_of(poles: np.ndarray) -> float:
+        coef = lstsq_equality(basis(poles, t), k, zero_dc_row(poles))
+        return r_squared(k, basis(poles, t) @ coef)
+
+    r2 = {}
+    for order in (4, 6):
+        # the pencil of order n, and the n most energetic poles of the 2n pencil (as the fit)
+        poles, _ = clean_poles(matrix_pencil_poles(k, dt, order), dt)
+        wide, _ = clean_poles(matrix_pencil_poles(k, dt, 2 * order), dt)
+        wide = most_energetic(wide, lstsq_equality(basis(wide, t), k, zero_dc_row(wide)), order)
+        assert poles.size == order and wide.size <= order
+        r2[order] = max(r2_of(poles), r2_of(wide))
+    assert 1 - r2[4] < 5 * (1 - 0.9998)
     assert r2[6] >= 0.9998
     assert r2[6] > r2[4]
 
