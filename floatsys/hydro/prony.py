@@ -11,9 +11,11 @@ are not fitted (``skip_threshold``), the assembled model is made passive
 Band
     The data band ends at ``w_data``: the last data frequency, or the last one before a fitted
     diagonal damping first falls below -0.1 % of its peak (BEM noise: no reliable data above).
-    The error band is ``0 .. (1 - EDGE_FRACTION) w_data`` (the top 10 % of the data carry
-    irregular-frequency and truncation effects), or ``0 .. band`` when given. No resonance
-    above ``w_data`` is admitted.
+    The error band is ``w_low .. (1 - EDGE_FRACTION) w_data`` (the top 10 % of the data carry
+    irregular-frequency and truncation effects), or ``w_low .. band`` when given; ``w_low`` is
+    the first frequency where a fitted diagonal damping reaches 1 % of its peak (below, the
+    body feels no waves, and a rational model cannot follow deep-water A(w) as w -> 0). No
+    resonance above ``w_data`` and no pole faster than the last data frequency is admitted.
 
 Tolerance
     A pair meets ``tolerance`` when its largest in-band error of B, ``|B_fit - B| / b_scale``,
