@@ -42,6 +42,7 @@ from floatsys.hydro.statespace import (
 from floatsys.hydro.statespace import (
     enforce_passivity as make_passive,
 )
+from floatsys.reproducible import one_blas_thread
 
 #: Default ``1 - R²`` of K(t) per pair; see fit_radiation's ``tolerance`` for the measurements.
 DEFAULT_TOLERANCE = 1e-5
@@ -386,6 +387,7 @@ def _score(f: PairFit) -> float:
     return max(1 - f.r2_k, 1 - f.r2_b, 0.1 * (1 - f.r2_a))
 
 
+@one_blas_thread
 def fit_radiation(
     hydro: xr.Dataset,
     *,

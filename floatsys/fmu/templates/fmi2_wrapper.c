@@ -23,8 +23,11 @@ static void forward_log(void *env, int status, const char *category, const char 
 
 #define INST(comp) ((Instance *)(comp))
 #define CORE(comp) (&((Instance *)(comp))->core)
+/* a NULL, freed or foreign component: an error without a message (there is no logger) */
 #define CHECK_NULL(comp) \
-    if ((comp) == NULL) return fmi2Error
+    if ((comp) == NULL || !fsys_is_live(CORE(comp))) return fmi2Error
+#define CHECK_OUT(comp, p, fn) \
+    if ((p) == NULL) return (fmi2Status)fsys_fail(CORE(comp), fn ": NULL argument")
 #define CHECK_PTR(comp, p, fn)                                                  \
     if ((p) == NULL && nvr > 0)                                                 \
         return (fmi2Status)fsys_fail(CORE(comp), fn ": NULL array argument")
@@ -37,6 +40,8 @@ static const char *categories[] = {"logStatusWarning", "logStatusError", "logSol
 FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn,
                                            size_t nCategories, const fmi2String categories_[]) {
     CHECK_NULL(c);
+    if (categories_ == NULL && nCategories > 0)
+        return (fmi2Status)fsys_fail(CORE(c), "fmi2SetDebugLogging: NULL categories");
     for (size_t i = 0; i < nCategories; ++i) {
         int known = 0;
         for (size_t k = 0; k < sizeof categories / sizeof *categories; ++k)
@@ -70,11 +75,14 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     strncpy(inst->name, instanceName, sizeof inst->name - 1);
     fsys_init(&inst->core, forward_log, inst, fmuType == fmi2ModelExchange);
     inst->core.debug_logging = loggingOn ? 1 : 0;
+    fsys_register(&inst->core);
     return inst;
 }
 
 FMI2_Export void fmi2FreeInstance(fmi2Component c) {
-    if (c == NULL) return;
+    /* undefined by the standard, but cheap to catch: an instance freed already (or never made
+     * by this library) is not on the live list, and is left alone */
+    if (c == NULL || !fsys_unregister(CORE(c))) return;
     Instance *inst = INST(c);
     if (inst->cb.freeMemory) inst->cb.freeMemory(inst); else free(inst);
 }
@@ -140,6 +148,7 @@ FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference 
                                       fmi2Integer value[]) {
     CHECK_NULL(c);
     CHECK_PTR(c, vr, "fmi2GetInteger");
+    CHECK_PTR(c, value, "fmi2GetInteger");
     for (size_t i = 0; i < nvr; ++i) {
         long long v;
         if (fsys_get_int(CORE(c), vr[i], &v) != FSYS_OK) return fmi2Error;
@@ -152,6 +161,7 @@ FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference 
                                       const fmi2Integer value[]) {
     CHECK_NULL(c);
     CHECK_PTR(c, vr, "fmi2SetInteger");
+    CHECK_PTR(c, value, "fmi2SetInteger");
     for (size_t i = 0; i < nvr; ++i)
         if (fsys_set_int(CORE(c), vr[i], value[i]) != FSYS_OK) return fmi2Error;
     return fmi2OK;
@@ -203,7 +213,8 @@ FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
 FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     CHECK_NULL(c);
     if (state == NULL) return (fmi2Status)fsys_fail(CORE(c), "fmi2SetFMUstate: NULL state");
-    if (fsys_state_check(CORE(c), (const fsys_data *)state) != FSYS_OK) return fmi2Error;
+    if (fsys_state_check(CORE(c), (const fsys_data *)state, "fmi2SetFMUstate") != FSYS_OK)
+        return fmi2Error;
     CORE(c)->d = *(const fsys_data *)state;
     CORE(c)->y_valid = 0;
     return fmi2OK;
@@ -221,6 +232,7 @@ FMI2_Export fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate 
                                                   size_t *size) {
     (void)state;
     CHECK_NULL(c);
+    CHECK_OUT(c, size, "fmi2SerializedFMUstateSize");
     *size = sizeof(fsys_data);
     return fmi2OK;
 }
@@ -228,8 +240,10 @@ FMI2_Export fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate 
 FMI2_Export fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state,
                                              fmi2Byte serializedState[], size_t size) {
     CHECK_NULL(c);
-    if (state == NULL || size < sizeof(fsys_data))
+    if (state == NULL || serializedState == NULL || size < sizeof(fsys_data))
         return (fmi2Status)fsys_fail(CORE(c), "fmi2SerializeFMUstate: buffer too small or no state");
+    if (fsys_state_check(CORE(c), (const fsys_data *)state, "fmi2SerializeFMUstate") != FSYS_OK)
+        return fmi2Error;
     memcpy(serializedState, state, sizeof(fsys_data));
     return fmi2OK;
 }
@@ -238,11 +252,13 @@ FMI2_Export fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte s
                                                size_t size, fmi2FMUstate *state) {
     CHECK_NULL(c);
     fsys_data tmp;
+    CHECK_OUT(c, serializedState, "fmi2DeSerializeFMUstate");
+    CHECK_OUT(c, state, "fmi2DeSerializeFMUstate");
     if (size != sizeof(fsys_data))
         return (fmi2Status)fsys_fail(CORE(c), "fmi2DeSerializeFMUstate: %zu bytes, expected %zu",
                                      size, sizeof(fsys_data));
     memcpy(&tmp, serializedState, sizeof tmp);
-    if (fsys_state_check(CORE(c), &tmp) != FSYS_OK) return fmi2Error;
+    if (fsys_state_check(CORE(c), &tmp, "fmi2DeSerializeFMUstate") != FSYS_OK) return fmi2Error;
     fsys_data *s = (fsys_data *)*state;
     if (s == NULL) {
         s = INST(c)->cb.allocateMemory ? INST(c)->cb.allocateMemory(1, sizeof(fsys_data))
@@ -286,6 +302,7 @@ FMI2_Export fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *inf
     REQUIRE_ME(c, "fmi2NewDiscreteStates");
     if (fsys_require_mode(CORE(c), "fmi2NewDiscreteStates", FSYS_MASK(FSYS_STEP)) != FSYS_OK)
         return fmi2Error;
+    CHECK_OUT(c, info, "fmi2NewDiscreteStates");
     info->newDiscreteStatesNeeded = fmi2False;
     info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
@@ -313,6 +330,8 @@ FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
     REQUIRE_ME(c, "fmi2CompletedIntegratorStep");
     if (fsys_require_mode(CORE(c), "fmi2CompletedIntegratorStep", FSYS_MASK(FSYS_CONTINUOUS)) != FSYS_OK)
         return fmi2Error;
+    CHECK_OUT(c, enterEventMode, "fmi2CompletedIntegratorStep");
+    CHECK_OUT(c, terminateSimulation, "fmi2CompletedIntegratorStep");
     *enterEventMode = fmi2False;
     *terminateSimulation = fmi2False;
     return fmi2OK;
@@ -400,6 +419,7 @@ FMI2_Export fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fm
 
 FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
     CHECK_NULL(c);
+    CHECK_OUT(c, value, "fmi2GetRealStatus");
     if (s == fmi2LastSuccessfulTime) { *value = CORE(c)->d.t; return fmi2OK; }
     return (fmi2Status)fsys_fail(CORE(c), "fmi2GetRealStatus: only fmi2LastSuccessfulTime is known");
 }
@@ -414,6 +434,7 @@ FMI2_Export fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKin
 FMI2_Export fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
                                             fmi2Boolean *value) {
     CHECK_NULL(c);
+    CHECK_OUT(c, value, "fmi2GetBooleanStatus");
     if (s == fmi2Terminated) { *value = fmi2False; return fmi2OK; }
     return (fmi2Status)fsys_fail(CORE(c), "fmi2GetBooleanStatus: only fmi2Terminated is known");
 }

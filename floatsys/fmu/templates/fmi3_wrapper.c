@@ -19,9 +19,12 @@ static void forward_log(void *env, int status, const char *category, const char 
 }
 
 #define CORE(inst) (&((Instance *)(inst))->core)
+/* a NULL, freed or foreign instance: an error without a message (there is no logger) */
 #define CHECK_NULL(inst) \
-    if ((inst) == NULL) return fmi3Error
+    if ((inst) == NULL || !fsys_is_live(CORE(inst))) return fmi3Error
 #define FAIL(inst, ...) ((fmi3Status)fsys_fail(CORE(inst), __VA_ARGS__))
+#define CHECK_OUT(inst, p, fn) \
+    if ((p) == NULL) return FAIL(inst, fn ": NULL argument")
 
 static const char *categories[] = {"logStatusWarning", "logStatusError", "logSolver"};
 
@@ -30,6 +33,8 @@ FMI3_Export const char *fmi3GetVersion(void) { return fmi3Version; }
 FMI3_Export fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
                                            size_t nCategories, const fmi3String categories_[]) {
     CHECK_NULL(instance);
+    if (categories_ == NULL && nCategories > 0)
+        return FAIL(instance, "fmi3SetDebugLogging: NULL categories");
     for (size_t i = 0; i < nCategories; ++i) {
         int known = 0;
         for (size_t k = 0; k < sizeof categories / sizeof *categories; ++k)
@@ -59,6 +64,7 @@ static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3Boolean l
     strncpy(inst->name, name, sizeof inst->name - 1);
     fsys_init(&inst->core, forward_log, inst, is_me);
     inst->core.debug_logging = loggingOn ? 1 : 0;
+    fsys_register(&inst->core);
     return inst;
 }
 
@@ -108,7 +114,11 @@ FMI3_Export fmi3Instance fmi3InstantiateScheduledExecution(
     return NULL;
 }
 
-FMI3_Export void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
+FMI3_Export void fmi3FreeInstance(fmi3Instance instance) {
+    /* an instance freed already (or not made by this library) is not on the live list */
+    if (instance == NULL || !fsys_unregister(CORE(instance))) return;
+    free(instance);
+}
 
 FMI3_Export fmi3Status fmi3EnterInitializationMode(fmi3Instance instance,
                                                    fmi3Boolean toleranceDefined,
@@ -303,7 +313,8 @@ FMI3_Export fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUS
 FMI3_Export fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     CHECK_NULL(instance);
     if (FMUState == NULL) return FAIL(instance, "fmi3SetFMUState: NULL state");
-    if (fsys_state_check(CORE(instance), (const fsys_data *)FMUState) != FSYS_OK) return fmi3Error;
+    if (fsys_state_check(CORE(instance), (const fsys_data *)FMUState, "fmi3SetFMUState") != FSYS_OK)
+        return fmi3Error;
     CORE(instance)->d = *(const fsys_data *)FMUState;
     CORE(instance)->y_valid = 0;
     return fmi3OK;
@@ -322,6 +333,7 @@ FMI3_Export fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMU
                                                   size_t *size) {
     (void)FMUState;
     CHECK_NULL(instance);
+    CHECK_OUT(instance, size, "fmi3SerializedFMUStateSize");
     *size = sizeof(fsys_data);
     return fmi3OK;
 }
@@ -329,8 +341,11 @@ FMI3_Export fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMU
 FMI3_Export fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
                                              fmi3Byte serializedState[], size_t size) {
     CHECK_NULL(instance);
-    if (FMUState == NULL || size < sizeof(fsys_data))
+    if (FMUState == NULL || serializedState == NULL || size < sizeof(fsys_data))
         return FAIL(instance, "fmi3SerializeFMUState: buffer too small or no state");
+    if (fsys_state_check(CORE(instance), (const fsys_data *)FMUState, "fmi3SerializeFMUState") !=
+        FSYS_OK)
+        return fmi3Error;
     memcpy(serializedState, FMUState, sizeof(fsys_data));
     return fmi3OK;
 }
@@ -340,11 +355,14 @@ FMI3_Export fmi3Status fmi3DeserializeFMUState(fmi3Instance instance,
                                                fmi3FMUState *FMUState) {
     CHECK_NULL(instance);
     fsys_data tmp;
+    CHECK_OUT(instance, serializedState, "fmi3DeserializeFMUState");
+    CHECK_OUT(instance, FMUState, "fmi3DeserializeFMUState");
     if (size != sizeof(fsys_data))
         return FAIL(instance, "fmi3DeserializeFMUState: %zu bytes, expected %zu", size,
                     sizeof(fsys_data));
     memcpy(&tmp, serializedState, sizeof tmp);
-    if (fsys_state_check(CORE(instance), &tmp) != FSYS_OK) return fmi3Error;
+    if (fsys_state_check(CORE(instance), &tmp, "fmi3DeserializeFMUState") != FSYS_OK)
+        return fmi3Error;
     fsys_data *s = (fsys_data *)*FMUState;
     if (s == NULL && (s = malloc(sizeof *s)) == NULL)
         return FAIL(instance, "fmi3DeserializeFMUState: out of memory");
@@ -469,6 +487,10 @@ FMI3_Export fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
     CHECK_NULL(instance);
     if (fsys_require_mode(CORE(instance), "fmi3UpdateDiscreteStates", FSYS_MASK(FSYS_STEP)) != FSYS_OK)
         return fmi3Error;
+    if (discreteStatesNeedUpdate == NULL || terminateSimulation == NULL ||
+        nominalsOfContinuousStatesChanged == NULL || valuesOfContinuousStatesChanged == NULL ||
+        nextEventTimeDefined == NULL || nextEventTime == NULL)
+        return FAIL(instance, "fmi3UpdateDiscreteStates: NULL argument");
     *discreteStatesNeedUpdate = fmi3False;
     *terminateSimulation = fmi3False;
     *nominalsOfContinuousStatesChanged = fmi3False;
@@ -499,6 +521,8 @@ FMI3_Export fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK_NULL(instance);
     REQUIRE_ME(instance, "fmi3CompletedIntegratorStep");
+    CHECK_OUT(instance, enterEventMode, "fmi3CompletedIntegratorStep");
+    CHECK_OUT(instance, terminateSimulation, "fmi3CompletedIntegratorStep");
     *enterEventMode = fmi3False;
     *terminateSimulation = fmi3False;
     return fmi3OK;
@@ -552,6 +576,7 @@ FMI3_Export fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance,
 FMI3_Export fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance,
                                                       size_t *nEventIndicators) {
     CHECK_NULL(instance);
+    CHECK_OUT(instance, nEventIndicators, "fmi3GetNumberOfEventIndicators");
     *nEventIndicators = 0;
     return fmi3OK;
 }
@@ -559,6 +584,7 @@ FMI3_Export fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance,
 FMI3_Export fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance,
                                                        size_t *nContinuousStates) {
     CHECK_NULL(instance);
+    CHECK_OUT(instance, nContinuousStates, "fmi3GetNumberOfContinuousStates");
     *nContinuousStates = FSYS_NX;
     return fmi3OK;
 }

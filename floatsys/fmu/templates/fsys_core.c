@@ -10,6 +10,47 @@
 static const char *mode_name[] = {"instantiated", "initialization mode", "step/event mode",
                                   "continuous-time mode", "terminated", "error"};
 
+const char *fsys_mode_name(int mode) {
+    if (mode < 0 || mode > FSYS_FAILED) return "an unknown mode";
+    return mode_name[mode];
+}
+
+/* ---------------------------------------------------------------- live instances */
+
+#if defined(__GNUC__) || defined(__clang__)
+static char registry_lock;
+#define REGISTRY_LOCK() while (__atomic_test_and_set(&registry_lock, __ATOMIC_ACQUIRE)) {}
+#define REGISTRY_UNLOCK() __atomic_clear(&registry_lock, __ATOMIC_RELEASE)
+#else /* other compilers: instantiate and free must then not run concurrently */
+#define REGISTRY_LOCK() ((void)0)
+#define REGISTRY_UNLOCK() ((void)0)
+#endif
+static fsys_core *registry_head;
+
+void fsys_register(fsys_core *c) {
+    REGISTRY_LOCK();
+    c->registry_next = registry_head;
+    registry_head = c;
+    REGISTRY_UNLOCK();
+}
+
+int fsys_unregister(fsys_core *c) {
+    int found = 0;
+    REGISTRY_LOCK();
+    /* only pointers on the list are read through: a stale c is compared, never dereferenced */
+    for (fsys_core **q = &registry_head; *q != NULL; q = (fsys_core **)&(*q)->registry_next)
+        if (*q == c) {
+            *q = (fsys_core *)c->registry_next;
+            c->live = 0;
+            found = 1;
+            break;
+        }
+    REGISTRY_UNLOCK();
+    return found;
+}
+
+int fsys_is_live(const fsys_core *c) { return c != NULL && c->live == FSYS_LIVE_MAGIC; }
+
 #ifdef FSYS_NATIVE
 /* q = fsys_pre(p) after a parameter changed, and r = fsys_pret(t, p, q) when t is not the
  * time of the last r (the cache only saves work: r is a function of t, p and q). Called
@@ -68,14 +109,21 @@ int fsys_fail(fsys_core *c, const char *fmt, ...) {
 }
 
 int fsys_require_mode(fsys_core *c, const char *fn, unsigned int allowed_mask) {
-    if (allowed_mask & FSYS_MASK(c->d.mode)) return FSYS_OK;
-    return fsys_fail(c, "%s: not allowed in %s", fn, mode_name[c->d.mode]);
+    if (c->d.mode >= 0 && c->d.mode <= FSYS_FAILED && (allowed_mask & FSYS_MASK(c->d.mode)))
+        return FSYS_OK;
+    return fsys_fail(c, "%s: not allowed in %s", fn, fsys_mode_name(c->d.mode));
 }
 
 void fsys_defaults(fsys_core *c) {
     int is_me = c->d.is_me;
     memset(&c->d, 0, sizeof c->d);
     c->d.magic = FSYS_STATE_MAGIC;
+    c->d.version = FSYS_STATE_VERSION;
+    c->d.size = (unsigned int)sizeof c->d;
+    c->d.nx = FSYS_NX;
+    c->d.nu = FSYS_NU;
+    c->d.np = FSYS_NP;
+    snprintf(c->d.guid, sizeof c->d.guid, "%s", FSYS_GUID);
     c->d.is_me = is_me;
     memcpy(c->d.p, fsys_p_start, sizeof c->d.p);
     memcpy(c->d.x_start, fsys_x_start, sizeof c->d.x_start);
@@ -95,6 +143,7 @@ void fsys_init(fsys_core *c, fsys_log_fn log, void *env, int is_me) {
     c->log = log;
     c->log_env = env;
     c->d.is_me = is_me;
+    c->live = FSYS_LIVE_MAGIC;
     fsys_defaults(c);
 }
 
@@ -557,12 +606,19 @@ static int rosenbrock(fsys_core *c, double t_end) {
     return FSYS_OK;
 }
 
-/* classical fixed-step RK4; the interval is cut into equal steps no longer than rk4_step */
+/* RK4 steps of one communication step: equal steps no longer than rk4_step (as a double,
+ * so that a huge count is seen before it is converted) */
+static double rk4_steps(const fsys_core *c, double span) {
+    double m = ceil(span / c->d.rk4_step - 1e-9);
+    return m < 1.0 ? 1.0 : m;
+}
+
+/* classical fixed-step RK4 (rk4_steps steps); the state and time advance step by step, so a
+ * failure leaves the last finite state and its time */
 static int rk4(fsys_core *c, double t_end) {
     const int n = FSYS_NX;
     double t0 = c->d.t, span = t_end - t0;
-    long m = (long)ceil(span / c->d.rk4_step - 1e-9);
-    if (m < 1) m = 1;
+    long m = (long)rk4_steps(c, span);
     double h = span / (double)m;
     double *x = c->d.x;
     for (long s = 0; s < m; ++s) {
@@ -575,13 +631,15 @@ static int rk4(fsys_core *c, double t_end) {
         bad |= call_ode(c, t + 0.5 * h, c->xs, k3);
         for (int i = 0; i < n; ++i) c->xs[i] = x[i] + h * k3[i];
         bad |= call_ode(c, t + h, c->xs, k4);
-        for (int i = 0; i < n; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        c->d.stats[0] += 1;
-        if (bad || !all_finite(x, n))
+        for (int i = 0; i < n; ++i)
+            c->xn[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        if (bad || !all_finite(c->xn, n))
             return fsys_fail(c, "RK4 step at t = %g gave a non-finite state: reduce solver.rk4_step "
                                 "(%g s) or use the adaptive solver", t, c->d.rk4_step);
+        memcpy(x, c->xn, sizeof(double) * n);
+        c->d.stats[0] += 1;
+        c->d.t = s + 1 == m ? t_end : t0 + (s + 1) * h;
     }
-    c->d.t = t_end;
     return FSYS_OK;
 }
 
@@ -595,6 +653,11 @@ int fsys_do_step(fsys_core *c, double current_time, double step) {
         return fsys_fail(c, "doStep: communication point %.17g differs from the FMU time %.17g",
                          current_time, c->d.t);
     if (!all_finite(c->d.u, FSYS_NU)) return fsys_fail(c, "doStep: an input is not finite");
+    if (c->d.method == FSYS_METHOD_RK4 && !(rk4_steps(c, step) <= (double)MAX_STEPS_PER_CALL))
+        return fsys_fail(c, "doStep: %g s in RK4 steps of solver.rk4_step = %g s would take %.3g "
+                            "steps, more than %ld in one call: raise solver.rk4_step or shorten "
+                            "the communication step", step, c->d.rk4_step,
+                         rk4_steps(c, step), MAX_STEPS_PER_CALL);
     double t_end = current_time + step;
     int status = c->d.method == FSYS_METHOD_RK4 ? rk4(c, t_end) : rosenbrock(c, t_end);
     c->y_valid = 0;
@@ -623,6 +686,7 @@ int fsys_set_states(fsys_core *c, const double *x, size_t nx) {
                           FSYS_MASK(FSYS_STEP) | FSYS_MASK(FSYS_CONTINUOUS)) != FSYS_OK)
         return FSYS_ERROR;
     if (nx != FSYS_NX) return fsys_fail(c, "setContinuousStates: nx = %zu, expected %d", nx, FSYS_NX);
+    if (x == NULL && nx > 0) return fsys_fail(c, "setContinuousStates: NULL array argument");
     if (!all_finite(x, (int)nx)) return fsys_fail(c, "setContinuousStates: a state is not finite");
     memcpy(c->d.x, x, sizeof(double) * nx);
     c->y_valid = 0;
@@ -631,6 +695,7 @@ int fsys_set_states(fsys_core *c, const double *x, size_t nx) {
 
 int fsys_get_states(fsys_core *c, double *x, size_t nx) {
     if (nx != FSYS_NX) return fsys_fail(c, "getContinuousStates: nx = %zu, expected %d", nx, FSYS_NX);
+    if (x == NULL && nx > 0) return fsys_fail(c, "getContinuousStates: NULL array argument");
     memcpy(x, c->d.x, sizeof(double) * nx);
     return FSYS_OK;
 }
@@ -638,6 +703,7 @@ int fsys_get_states(fsys_core *c, double *x, size_t nx) {
 int fsys_get_derivatives(fsys_core *c, double *dx, size_t nx) {
     if (nx != FSYS_NX) return fsys_fail(c, "getDerivatives: nx = %zu, expected %d", nx, FSYS_NX);
     if (nx == 0) return FSYS_OK;
+    if (dx == NULL) return fsys_fail(c, "getDerivatives: NULL array argument");
     if (call_ode(c, c->d.t, c->d.x, dx) != 0 || !all_finite(dx, (int)nx))
         return fsys_fail(c, "ode right-hand side not finite at t = %g", c->d.t);
     return FSYS_OK;
@@ -645,12 +711,70 @@ int fsys_get_derivatives(fsys_core *c, double *dx, size_t nx) {
 
 int fsys_get_nominals(fsys_core *c, double *nominal, size_t nx) {
     if (nx != FSYS_NX) return fsys_fail(c, "getNominals: nx = %zu, expected %d", nx, FSYS_NX);
+    if (nominal == NULL && nx > 0) return fsys_fail(c, "getNominals: NULL array argument");
     memcpy(nominal, fsys_x_nominal, sizeof(double) * nx);
     return FSYS_OK;
 }
 
-int fsys_state_check(fsys_core *c, const fsys_data *s) {
-    if (s->magic != FSYS_STATE_MAGIC || s->is_me != c->d.is_me)
-        return fsys_fail(c, "FMU state was not made by this FMU or this kind of instance");
+/* ---------------------------------------------------------------- FMU state */
+
+/* the GUID must fit the copy in fsys_data, or no state would ever match */
+typedef char fsys_guid_fits[sizeof(FSYS_GUID) <= FSYS_GUID_LEN ? 1 : -1];
+
+static int finite_vector(fsys_core *c, const char *fn, const char *field, const double *v, int n) {
+    for (int i = 0; i < n; ++i)
+        if (!isfinite(v[i]))
+            return fsys_fail(c, "%s: FMU state field %s[%d] is not finite", fn, field, i);
+    return FSYS_OK;
+}
+
+int fsys_state_check(fsys_core *c, const fsys_data *s, const char *fn) {
+    if (s->magic != FSYS_STATE_MAGIC || s->version != FSYS_STATE_VERSION ||
+        s->size != sizeof(fsys_data))
+        return fsys_fail(c, "%s: not an FMU state of this FMU version (header 0x%08x, layout %u, "
+                            "%u bytes; expected 0x%08x, %u, %u)", fn, s->magic, s->version,
+                         s->size, FSYS_STATE_MAGIC, FSYS_STATE_VERSION,
+                         (unsigned int)sizeof(fsys_data));
+    if (s->nx != FSYS_NX || s->nu != FSYS_NU || s->np != FSYS_NP ||
+        memchr(s->guid, '\0', sizeof s->guid) == NULL || strcmp(s->guid, FSYS_GUID) != 0)
+        return fsys_fail(c, "%s: the FMU state was made by another FMU (its GUID or its sizes, "
+                            "%u states, %u inputs, %u parameters, differ from this FMU's %d, %d, "
+                            "%d)", fn, s->nx, s->nu, s->np, FSYS_NX, FSYS_NU, FSYS_NP);
+    if (s->is_me != 0 && s->is_me != 1)
+        return fsys_fail(c, "%s: FMU state field is_me = %d is not 0 or 1", fn, s->is_me);
+    if (s->is_me != c->d.is_me)
+        return fsys_fail(c, "%s: the FMU state was made by a %s instance, this one is %s", fn,
+                         s->is_me ? "Model Exchange" : "Co-Simulation",
+                         c->d.is_me ? "Model Exchange" : "Co-Simulation");
+    if (s->mode < FSYS_INSTANTIATED || s->mode > FSYS_FAILED ||
+        (s->mode == FSYS_CONTINUOUS && !s->is_me))
+        return fsys_fail(c, "%s: FMU state field mode = %d is not a mode of a %s instance", fn,
+                         s->mode, s->is_me ? "Model Exchange" : "Co-Simulation");
+    if (s->method != FSYS_METHOD_ROSENBROCK && s->method != FSYS_METHOD_RK4)
+        return fsys_fail(c, "%s: FMU state field solver.method = %d: not 0 (adaptive Rosenbrock) "
+                            "or 1 (RK4)", fn, s->method);
+    if (!(s->rtol > 0.0 && s->rtol < 1.0))
+        return fsys_fail(c, "%s: FMU state field solver.rtol = %g is not in (0, 1)", fn, s->rtol);
+    if (!(s->atol > 0.0 && s->atol < 1.0))
+        return fsys_fail(c, "%s: FMU state field solver.atol = %g is not in (0, 1)", fn, s->atol);
+    if (!(s->rk4_step > 0.0 && isfinite(s->rk4_step)))
+        return fsys_fail(c, "%s: FMU state field solver.rk4_step = %g is not positive and finite",
+                         fn, s->rk4_step);
+    if (!isfinite(s->t)) return fsys_fail(c, "%s: FMU state field time = %g is not finite", fn, s->t);
+    if (!(s->h >= 0.0 && isfinite(s->h)))
+        return fsys_fail(c, "%s: FMU state field h (next step size) = %g is not >= 0 and finite",
+                         fn, s->h);
+    for (int i = 0; i < 4; ++i)
+        if (!(s->stats[i] >= 0.0 && isfinite(s->stats[i])))
+            return fsys_fail(c, "%s: FMU state field stats[%d] = %g is not >= 0 and finite", fn, i,
+                             s->stats[i]);
+    if (finite_vector(c, fn, "x", s->x, FSYS_NX) != FSYS_OK ||
+        finite_vector(c, fn, "x_start", s->x_start, FSYS_NX) != FSYS_OK ||
+        finite_vector(c, fn, "u", s->u, FSYS_NU) != FSYS_OK)
+        return FSYS_ERROR;
+    for (int i = 0; i < FSYS_NP; ++i)
+        if (!(s->p[i] >= fsys_p_min[i] && s->p[i] <= fsys_p_max[i]) || !isfinite(s->p[i]))
+            return fsys_fail(c, "%s: FMU state parameter %s = %g is not finite in [%g, %g]", fn,
+                             fsys_p_name[i], s->p[i], fsys_p_min[i], fsys_p_max[i]);
     return FSYS_OK;
 }

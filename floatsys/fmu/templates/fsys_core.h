@@ -48,9 +48,18 @@ enum { FSYS_METHOD_ROSENBROCK = 0, FSYS_METHOD_RK4 = 1 };
 /* log levels passed to the logger (mapped to FMI status by the wrapper) */
 typedef void (*fsys_log_fn)(void *env, int status, const char *category, const char *message);
 
-/* Everything that defines the instance's state: copied by get/set FMU state and serialised. */
+/* length of the GUID copy in a state ("{" 36 characters "}" and the NUL, with room) */
+#define FSYS_GUID_LEN 48
+
+/* Everything that defines the instance's state: copied by get/set FMU state and serialised.
+ * The header (magic, version, size, dimensions, GUID) says which FMU and layout made it; every
+ * field is checked (fsys_state_check) before a state is restored. */
 typedef struct {
-    unsigned int magic;       /* FSYS_STATE_MAGIC, checked on deserialisation */
+    unsigned int magic;       /* FSYS_STATE_MAGIC */
+    unsigned int version;     /* FSYS_STATE_VERSION: the layout of this struct */
+    unsigned int size;        /* sizeof(fsys_data) */
+    unsigned int nx, nu, np;  /* FSYS_NX, FSYS_NU, FSYS_NP */
+    char guid[FSYS_GUID_LEN]; /* FSYS_GUID of the FMU that made the state */
     double t;
     double x[FSYS_A(FSYS_NX)];
     double u[FSYS_A(FSYS_NU)];
@@ -92,9 +101,22 @@ typedef struct {
     fsys_log_fn log;
     void *log_env;
     int debug_logging;
+    /* FSYS_LIVE_MAGIC from fsys_init until the wrapper frees the instance (cleared first), so
+     * a call on a freed instance whose memory is still mapped returns an error */
+    unsigned int live;
+    void *registry_next;      /* the list of live instances (fsys_register) */
 } fsys_core;
 
 #define FSYS_STATE_MAGIC 0x46535953u /* "FSYS" */
+#define FSYS_STATE_VERSION 2u
+#define FSYS_LIVE_MAGIC 0x4c495645u  /* "LIVE" */
+
+/* Live instances of this library: fsys_unregister returns 0 for a pointer that is not (or no
+ * longer) one, without reading through it, so freeing an instance twice is caught. */
+void fsys_register(fsys_core *c);
+int fsys_unregister(fsys_core *c);
+int fsys_is_live(const fsys_core *c);
+const char *fsys_mode_name(int mode);
 
 void fsys_init(fsys_core *c, fsys_log_fn log, void *env, int is_me);
 void fsys_defaults(fsys_core *c);
@@ -121,7 +143,8 @@ int fsys_get_states(fsys_core *c, double *x, size_t nx);
 int fsys_get_derivatives(fsys_core *c, double *dx, size_t nx);
 int fsys_get_nominals(fsys_core *c, double *nominal, size_t nx);
 
-/* FMU state: a copy of fsys_data */
-int fsys_state_check(fsys_core *c, const fsys_data *s);
+/* FMU state: a copy of fsys_data; fsys_state_check logs (naming fn and the field) and returns
+ * FSYS_ERROR unless every field of s is one this FMU could have made */
+int fsys_state_check(fsys_core *c, const fsys_data *s, const char *fn);
 
 #endif
