@@ -24,6 +24,9 @@ LOCAL_WORKERS = 2
 #: A task lost with its worker is rescheduled by the scheduler itself
 #: (``distributed.scheduler.allowed-failures``, default 3).
 DEFAULT_RETRIES = 3
+#: Seconds to reach a Dask scheduler at an address and get its identity before giving up.
+CONNECT_TIMEOUT = 15.0
+_ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ws://")
 
 
 def _seeds(seeds: Any) -> list[int]:
@@ -207,11 +210,89 @@ def _progress(total: int, enabled: bool) -> Any:
 def _check_scheduler(scheduler: Any) -> None:
     if scheduler is None or type(scheduler).__name__ == "Client":
         return
-    if isinstance(scheduler, str) and (scheduler == "serial" or scheduler.startswith(
-            ("tcp://", "tls://", "inproc://", "ws://"))):
+    if isinstance(scheduler, str) and scheduler == "serial":
+        return
+    if isinstance(scheduler, str) and scheduler.startswith(_ADDRESS_PREFIXES):
+        probe_scheduler(scheduler, CONNECT_TIMEOUT)
         return
     raise SweepError(f"scheduler: expected None, 'serial', an address such as tcp://host:8786 "
                      f"or a distributed.Client, got {scheduler!r}")
+
+
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> dict[str, Any]:
+    """The identity of the Dask scheduler at ``address``, asked within ``timeout`` s.
+
+    A plain ``distributed.Client`` waits forever on a server that accepts and stays silent, and
+    reads the first bytes of anything else as a frame length (a 3 EiB allocation for an HTTP
+    reply). This asks one ``identity`` question on a comm of its own, in a thread with its own
+    event loop (so it also works under a running loop, e.g. Jupyter), and gives up at the
+    deadline whatever the other end does.
+
+    Parameters
+    ----------
+    address
+        ``tcp://host:port`` (or tls://, ws://, inproc://).
+    timeout
+        Deadline (s) for connecting and for the answer.
+
+    Returns
+    -------
+    dict
+        The scheduler's identity (``type`` is ``"Scheduler"``).
+
+    Raises
+    ------
+    SweepError
+        Nothing answered, or what answered is not a Dask scheduler.
+    """
+    import asyncio
+    import threading
+
+    try:
+        from distributed.comm import connect
+        from distributed.security import Security
+    except ImportError as exc:
+        raise SweepError(f"scheduler: {address} needs Dask distributed (pip install "
+                         f"'floatsys[sweep]'): {exc}") from None
+
+    async def ask() -> Any:
+        comm = await connect(address, timeout=timeout,
+                             **Security().get_connection_args("client"))
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    outcome: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            outcome["reply"] = asyncio.run(asyncio.wait_for(ask(), timeout))
+        except BaseException as exc:  # MemoryError from a garbage frame length included
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=run, name="floatsys-scheduler-probe", daemon=True)
+    thread.start()
+    thread.join(timeout + 5.0)
+    hint = "; is a Dask scheduler (dask scheduler) listening there?"
+    if thread.is_alive():
+        raise SweepError(f"scheduler: {address} did not answer within {timeout:g} s{hint}")
+    exc = outcome.get("error")
+    if isinstance(exc, TimeoutError | asyncio.TimeoutError):
+        raise SweepError(f"scheduler: {address} did not answer within {timeout:g} s{hint}")
+    if isinstance(exc, MemoryError | ValueError | EOFError):
+        raise SweepError(f"scheduler: {address} answered with bytes that are not the Dask "
+                         f"protocol ({type(exc).__name__}: {str(exc)[:120]}){hint}")
+    if exc is not None:
+        text = str(exc).strip().splitlines()
+        raise SweepError(f"scheduler: cannot talk to {address} ({type(exc).__name__}"
+                         f"{': ' + text[0][:200] if text else ''}){hint}")
+    reply = outcome.get("reply")
+    if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        raise SweepError(f"scheduler: {address} answered, but not as a Dask scheduler "
+                         f"(reply {str(reply)[:80]!r}){hint}")
+    return reply
 
 
 class _Runner:
@@ -240,9 +321,10 @@ class _Runner:
                                  f"tcp://host:8786 or a distributed.Client, got "
                                  f"{self.scheduler!r}")
             try:
-                self.client = Client(self.scheduler, timeout="15s")
-            except (OSError, TimeoutError) as exc:
-                raise SweepError(f"scheduler: cannot connect to {self.scheduler}: {exc}") from exc
+                self.client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT:g}s")
+            except Exception as exc:  # whatever the client raised: say so, naming it
+                raise SweepError(f"scheduler: cannot connect to {self.scheduler}: "
+                                 f"{type(exc).__name__}: {exc}") from exc
             self.own_client = True
         elif type(self.scheduler).__name__ == "Client":
             self.client = self.scheduler
@@ -446,8 +528,9 @@ def sweep(
         getattr(metrics, "__qualname__", "callable"), "x0": repr(settings.x0),
         "solver_options": repr(settings.solver_options),
     }
-    records = store.RecordStore(out_path, manifest, resume)
     tasks = grid_mod.make_tasks(g, seed_list, build_of)
+    records = store.RecordStore(out_path, manifest, resume,
+                                tasks={t.key: t.index for t in tasks}, schema=_schema(model))
     pending = [task for task in tasks if not records.done(task.key)]
 
     bar = _progress(len(tasks), progress)

@@ -7,7 +7,10 @@ Layout for ``out = sweep.nc``::
     sweep.nc.parts/     manifest.json (what the sweep is) and one <task key>.json per task
 
 Every file is written to a temporary name in the same directory and renamed into place, so a
-killed sweep leaves only complete records; ``resume`` reads them back and runs the rest.
+killed sweep leaves only complete records; ``resume`` reads them back and runs the rest. A record
+read back is used only when it is one this sweep could have written (:func:`record_problem`:
+its file name, key and grid index agree, its fields have the right types and shapes); any
+other is ignored, with one :class:`SweepWarning` for all of them, and its task runs again.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import json
 import math
 import os
 import tempfile
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,6 +28,15 @@ import numpy as np
 import xarray as xr
 
 from floatsys.errors import SweepError
+
+#: Schema of the metrics: name -> (extra dimension or None, its labels, unit, description).
+Schema = Mapping[str, tuple[str | None, list[str], str, str]]
+#: Problems named in the warning about ignored records (the count is always given).
+_SHOWN = 5
+
+
+class SweepWarning(UserWarning):
+    """Saved sweep records that were ignored on resume (their tasks run again)."""
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -48,9 +61,29 @@ def parts_dir(out: Path) -> Path:
 class RecordStore:
     """Task records of one sweep on disk (or only in memory when ``out`` is ``None``)."""
 
-    def __init__(self, out: Path | None, manifest: Mapping[str, Any], resume: bool) -> None:
+    def __init__(self, out: Path | None, manifest: Mapping[str, Any], resume: bool,
+                 tasks: Mapping[str, Sequence[int]] | None = None,
+                 schema: Schema | None = None) -> None:
+        """Open the records of ``out``.
+
+        Parameters
+        ----------
+        out
+            The sweep output file (``None``: records in memory only).
+        manifest
+            What the sweep is; on resume it must equal the saved one.
+        resume
+            Keep the saved records (else they are deleted).
+        tasks
+            Task key -> grid index of every task of the sweep: a saved record is kept only
+            when its key is one of them and its index is that key's.
+        schema
+            The default metrics' shapes (see :func:`record_problem`).
+        """
         self.dir = None if out is None else parts_dir(out)
         self.records: dict[str, dict[str, Any]] = {}
+        self.tasks = None if tasks is None else {k: list(v) for k, v in tasks.items()}
+        self.schema = dict(schema or {})
         if self.dir is None:
             if resume:
                 raise SweepError("resume needs out= (the file whose records are resumed)")
@@ -78,14 +111,26 @@ class RecordStore:
 
     def _load(self) -> None:
         assert self.dir is not None
+        problems: list[str] = []
         for path in sorted(self.dir.glob("*.json")):
             if path.name == "manifest.json":
                 continue
             try:
                 rec = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                continue  # cannot happen with atomic writes; a stray file is simply re-run
+            except (OSError, ValueError) as exc:  # not written by a sweep (writes are atomic)
+                problems.append(f"{path.name}: not readable JSON ({type(exc).__name__})")
+                continue
+            problem = record_problem(rec, path.name, self.tasks, self.schema)
+            if problem is not None:
+                problems.append(f"{path.name}: {problem}")
+                continue
             self.records[rec["key"]] = rec
+        if problems:
+            shown = "; ".join(problems[:_SHOWN])
+            more = f"; and {len(problems) - _SHOWN} more" if len(problems) > _SHOWN else ""
+            warnings.warn(f"{self.dir}: ignored {len(problems)} saved record(s) that this sweep "
+                          f"did not write; their tasks run again: {shown}{more}", SweepWarning,
+                          stacklevel=4)
 
     def done(self, key: str) -> bool:
         """True when the task has a record (ok or failed)."""
@@ -102,6 +147,64 @@ class RecordStore:
 
 def _safe(key: str) -> str:
     return "".join(c if c.isalnum() or c in "=._-+" else "_" for c in key)
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def record_problem(rec: Any, filename: str, tasks: Mapping[str, Sequence[int]] | None,
+                   schema: Schema) -> str | None:
+    """Why a saved record is not one this sweep wrote, or ``None`` when it is.
+
+    Parameters
+    ----------
+    rec
+        The parsed JSON of one record file.
+    filename
+        Its file name (a record is saved as ``<key>.json``).
+    tasks
+        Task key -> grid index of the sweep (``None``: keys and indices are not checked).
+    schema
+        Metric name -> (extra dimension or None, labels, unit, description): a metric with an
+        extra dimension is a list of one number per label, any other metric one number.
+    """
+    if not isinstance(rec, dict):
+        return f"a JSON {type(rec).__name__}, not a record"
+    key = rec.get("key")
+    if not isinstance(key, str):
+        return "no task key"
+    if filename != f"{_safe(key)}.json":
+        return f"holds the record of task {key!r}, which is saved under another name"
+    index = rec.get("index")
+    if tasks is not None:
+        if key not in tasks:
+            return f"task {key!r} is not in this sweep's grid"
+        if not (isinstance(index, list) and all(isinstance(i, int) and not isinstance(i, bool)
+                                                for i in index) and index == list(tasks[key])):
+            return f"index {index!r} is not {list(tasks[key])} of task {key!r}"
+    status = rec.get("status")
+    if status not in ("ok", "failed"):
+        return f"status {status!r} (expected 'ok' or 'failed')"
+    if not isinstance(rec.get("error", ""), str) or (status == "failed" and not rec.get("error")):
+        return "a failed task without its error text"
+    for field in ("wall_time_s", "cpu_time_s"):
+        if rec.get(field) is not None and not _number(rec[field]):
+            return f"{field} {rec[field]!r} is not a number"
+    metrics = rec.get("metrics", {})
+    if not isinstance(metrics, dict):
+        return "metrics is not a mapping"
+    if status == "ok" and "absorbed_power" in schema and "absorbed_power" not in metrics:
+        return "an ok task without absorbed_power"
+    for name, value in metrics.items():
+        extra, labels = schema.get(name, (None, []))[:2]
+        if extra:
+            if not (isinstance(value, list) and len(value) == len(labels)
+                    and all(_number(v) for v in value)):
+                return f"metric {name} is not a list of {len(labels)} numbers ({extra})"
+        elif not _number(value):
+            return f"metric {name} is not a number"
+    return None
 
 
 def assemble(records: Iterable[Mapping[str, Any]], grid: Mapping[str, np.ndarray],
