@@ -6,7 +6,8 @@ tests/test_fmu_hardening.py): a crash of the FMU then kills this process, not py
 prints one JSON object per case on stdout, flushed as each case ends, so the last line before
 a crash names the case that crashed it. Scenarios: ``state_fields`` (one corrupted field of a
 serialised state per case, and the same in an in-memory state), ``state_fuzz`` (random byte
-edits of a serialised state), ``rk4_cap``, ``set_checks``, ``free_twice``, ``null_args``.
+edits of a serialised state), ``call_fuzz`` (random call sequences), ``rk4_cap``,
+``set_checks``, ``free_twice``, ``null_args``.
 """
 
 from __future__ import annotations
@@ -102,6 +103,16 @@ class Fmu:
         n = len(self.messages)
         try:
             getattr(self, fn)(*args)
+            ok = True
+        except FMICallException:
+            ok = False
+        return ok, self.errors_since(n)
+
+    def call_op(self, op: Any) -> tuple[bool, list[str]]:
+        """call() for a bound callable."""
+        n = len(self.messages)
+        try:
+            op()
             ok = True
         except FMICallException:
             ok = False
@@ -413,8 +424,58 @@ def null_args(version: str, fmu: str, where: str) -> None:
              expects_message=owner is not None and "EnterContinuousTimeMode" not in name)
 
 
-SCENARIOS = {"state_fields": state_fields, "state_fuzz": state_fuzz, "rk4_cap": rk4_cap,
-             "set_checks": set_checks, "free_twice": free_twice, "null_args": null_args}
+#: values a fuzzed call draws its arguments from (no step long enough to take seconds)
+FUZZ_VALUES = [0.0, 0.1, 1.0, 5.0, -0.1, 1e-12, 1e-9, 0.01, 1e3, -1e300, math.nan, math.inf]
+
+
+def call_fuzz(version: str, fmu: str, where: str, n: int = 600, seed: int = 11) -> None:
+    """Random sequences of FMI calls with random arguments: each returns a status, no error
+    goes without a message, and the instance can always be reset and run again."""
+    f = Fmu(version, fmu, where)
+    rng = np.random.default_rng(seed)
+    names = [v.name for v in f.md.modelVariables if v.type in ("Real", "Float64")]
+    pick = lambda seq: seq[int(rng.integers(len(seq)))]  # noqa: E731
+    fm = f.fmu
+    state: list[Any] = []
+
+    def enter() -> None:
+        if version == "2.0":
+            fm.setupExperiment(startTime=0.0)
+            fm.enterInitializationMode()
+        else:
+            fm.enterInitializationMode()
+
+    ops = {
+        "enter": enter,
+        "exit": fm.exitInitializationMode,
+        "step": lambda: f.step(pick(FUZZ_VALUES + [0.0] * 4), pick([0.1, 0.5, *FUZZ_VALUES])),
+        "set_real": lambda: f.set_real(pick(names), pick(FUZZ_VALUES)),
+        "get_real": lambda: f.get_real(pick(names)),
+        "set_int": lambda: f.set_int("solver.method", pick([0, 1, 2, -1, 99])),
+        "terminate": fm.terminate,
+        "reset": fm.reset,
+        "get_state": lambda: state.append(f.get_state()),
+        "set_state": lambda: f.set_state(pick(state)) if state else None,
+        "round_trip": lambda: f.restore(f.serialize(f.get_state())),
+    }
+    keys = list(ops)
+    silent = errors = 0
+    for k in range(n):
+        op = pick(keys)
+        print(json.dumps({"running": k, "op": op}), flush=True)
+        ok, errs = f.call_op(ops[op])
+        errors += not ok
+        silent += (not ok) and not errs
+    fm.reset()
+    f.start()
+    f.step(0.0, DT)
+    emit(case="call fuzz", n=n, errors=errors, silent_errors=silent,
+         heave=f.get_real("Buoy.heave"))
+
+
+SCENARIOS = {"call_fuzz": call_fuzz, "state_fields": state_fields, "state_fuzz": state_fuzz,
+             "rk4_cap": rk4_cap, "set_checks": set_checks, "free_twice": free_twice,
+             "null_args": null_args}
 
 if __name__ == "__main__":
     version, fmu, where, scenario = sys.argv[1:5]

@@ -73,6 +73,13 @@ def test_fuzzed_state_blobs_never_crash_and_errors_say_why(built):
     assert c["silent_errors"] == 0
 
 
+def test_random_call_sequences_never_crash_and_errors_say_why(built):
+    c = _drive(built, "call_fuzz")["call fuzz"]
+    assert 0 < c["errors"] < c["n"]  # the sequences reach both refusals and real work
+    assert c["silent_errors"] == 0
+    assert abs(c["heave"]) < 1.0  # reset and run again after all of it: a sane answer
+
+
 def test_rk4_step_count_is_capped_per_do_step(built):
     cases = _drive(built, "rk4_cap", timeout=120.0)
     c = cases["rk4 1e-9 over 100 s"]
