@@ -628,7 +628,7 @@ def fit_radiation(
             f"fit_radiation: tolerance {tolerance:g} not met (max_order={max_order}) for "
             + ", ".join(not_met) + f"{after}; the best order was kept",
             FitWarning,
-            stacklevel=2,
+            stacklevel=3,  # the caller, past the one_blas_thread wrapper
         )
     report = _report(dofs, fits, skipped, model, tolerance, iterations, irf)
     report["coupling_ratio"] = (("influenced_dof", "radiating_dof"), ratio, {

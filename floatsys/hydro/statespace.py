@@ -652,7 +652,7 @@ def warn_not_passive(fit: RadiationFit) -> None:
         f"radiation state space is NOT passive: H + H^H has a negative eigenvalue of "
         f"{margin:.3g} relative to its largest at w = {w:.4g} rad/s (it can add energy)",
         PassivityWarning,
-        stacklevel=3,
+        stacklevel=4,  # the caller of fit_radiation (past its one_blas_thread wrapper)
     )
 
 
