@@ -322,6 +322,16 @@ def free_twice(version: str, fmu: str, where: str) -> None:
     f = Fmu(version, fmu, where)
     f.start()
     f.step(0.0, DT)
+    # an FMU state freed through one copy of its pointer, then through another
+    name = "fmi2FreeFMUstate" if version == "2.0" else "fmi3FreeFMUState"
+    free_state = _raw(f.lib, name, c_void_p, c_void_p)
+    st = f.get_state()
+    copy = c_void_p(st.value)
+    first = free_state(f.component, byref(st))
+    n = len(f.messages)
+    second = free_state(f.component, byref(copy))
+    emit(case="state freed twice", accepted=True, first=first, second=second,
+         errors=f.errors_since(n))
     f.free_raw()
     emit(case="first free", accepted=True)
     f.free_raw()

@@ -105,6 +105,8 @@ def test_freeing_an_instance_twice_is_harmless(built):
     cases = _drive(built, "free_twice")
     for name in ("first free", "second free", "foreign and NULL pointers", "new instance after"):
         assert name in cases
+    c = cases["state freed twice"]
+    assert c["first"] == 0 and c["second"] == 3 and any("freed already" in m for m in c["errors"])
 
 
 def test_null_arguments_are_errors_with_messages(built):

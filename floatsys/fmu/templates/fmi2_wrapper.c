@@ -223,6 +223,12 @@ FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
 FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     CHECK_NULL(c);
     if (state == NULL || *state == NULL) return fmi2OK;
+    /* the magic is cleared on free, so a copy of a freed state's pointer is caught */
+    fsys_data *s = (fsys_data *)*state;
+    if (s->magic != FSYS_STATE_MAGIC)
+        return (fmi2Status)fsys_fail(CORE(c), "fmi2FreeFMUstate: not an FMU state of this FMU "
+                                              "(freed already?)");
+    s->magic = 0;
     if (INST(c)->cb.freeMemory) INST(c)->cb.freeMemory(*state); else free(*state);
     *state = NULL;
     return fmi2OK;

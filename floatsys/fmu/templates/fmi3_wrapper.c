@@ -322,10 +322,14 @@ FMI3_Export fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUSt
 
 FMI3_Export fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK_NULL(instance);
-    if (FMUState != NULL) {
-        free(*FMUState);
-        *FMUState = NULL;
-    }
+    if (FMUState == NULL || *FMUState == NULL) return fmi3OK;
+    /* the magic is cleared on free, so a copy of a freed state's pointer is caught */
+    fsys_data *s = (fsys_data *)*FMUState;
+    if (s->magic != FSYS_STATE_MAGIC)
+        return FAIL(instance, "fmi3FreeFMUState: not an FMU state of this FMU (freed already?)");
+    s->magic = 0;
+    free(s);
+    *FMUState = NULL;
     return fmi3OK;
 }
 
