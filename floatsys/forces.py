@@ -22,6 +22,7 @@ import numpy as np
 from floatsys.bodies import Body
 from floatsys.errors import ModelError
 from floatsys.kinematics import rotation_matrix
+from floatsys.reproducible import one_blas_thread
 
 
 def weight(body: Body, position: Any, g: float) -> Any:
@@ -336,6 +337,7 @@ def table_step(omega: np.ndarray, weights: np.ndarray, tol: float = TABLE_TOLERA
     return float((tol / TABLE_ERROR_CONSTANT) ** (1.0 / 3.0) / w6.max() ** (1.0 / 6.0))
 
 
+@one_blas_thread
 def sum_components(omega: np.ndarray, coeffs: np.ndarray, t: np.ndarray) -> np.ndarray:
     """``F[n, j] = Re(sum_i coeffs[i, j] e^{i w_i t_n})`` on a uniform grid ``t`` (numpy).
 

@@ -4,9 +4,11 @@ The same two-body sweep task gave 8.4e-6 relative different ``absorbed_power`` o
 and serially: the worker's nanny sets ``OPENBLAS_NUM_THREADS=1``, the serial process used two
 BLAS threads, the radiation fit's SVDs and least squares came out different in the last bits
 (A and C of the fitted state-space model), and the adaptive solver turned that into a
-different step sequence, i.e. a difference of the order of its tolerance. The fit now runs with
-one BLAS thread everywhere (floatsys.reproducible), so the model, and every result, is the same
-bit for bit.
+different step sequence, i.e. a difference of the order of its tolerance. The wave tables of
+an irregular sea (one complex matrix product per block of times) differed the same way (6.2e-6
+relative on a single-body sweep's RMS motion). The fit and the tables now run with one BLAS thread
+everywhere, and so does every sweep task (floatsys.reproducible): the model, and every result,
+is the same bit for bit.
 """
 
 from __future__ import annotations
@@ -65,3 +67,33 @@ def test_two_body_task_on_a_dask_worker_equals_the_serial_one():
     assert (serial["status"].values == "ok").all() and (dask["status"].values == "ok").all()
     for var in ("absorbed_power", "tether_damper_power", "max_tension", "rms_motion"):
         np.testing.assert_array_equal(dask[var].values, serial[var].values, err_msg=var)
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_wave_tables_are_bitwise_the_same_with_one_or_two_blas_threads():
+    if not _blas():
+        pytest.skip("numpy has no BLAS that threadpoolctl can limit")
+    from models import single_body
+
+    system = single_body.build(wave="irregular")
+    tables = []
+    for n in (2, 1):
+        with threadpool_limits(limits=n, user_api="blas"):
+            tables.append(system.wave_tables(900.0)[2])
+    assert tables[0].shape[0] > 20_000
+    assert np.array_equal(tables[0], tables[1])
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_an_irregular_sea_sweep_is_the_same_in_any_process():
+    from floatsys.sweeps import worker
+
+    kw = {"tf": 20.0, "dt": 0.1, "transient": 5.0, "scheduler": "serial", "progress": False,
+          "model_overrides": {"wave": "irregular"}}
+    out = []
+    for n in (2, 1):  # a 2-core laptop process, a Dask worker (its nanny sets one thread)
+        worker.clear_cache()
+        with threadpool_limits(limits=n, user_api="blas"):
+            out.append(floatsys.sweep("single_body", {"wind.speed": [0.0, 10.0]}, **kw))
+    for var in ("rms_motion", "max_motion", "measured_Hs"):
+        np.testing.assert_array_equal(out[0][var].values, out[1][var].values, err_msg=var)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from floatsys.errors import SweepError
+from floatsys.reproducible import one_blas_thread
 from floatsys.sweeps.grid import Task
 
 #: Systems kept per worker (LRU); enough for a few seeds x wave bands, bounded for long sweeps.
@@ -132,6 +133,7 @@ def system_source(system: Any) -> Source:
                   payload=payload)
 
 
+@one_blas_thread
 def get_system(source: Source, seed: int, build: tuple[tuple[str, float], ...] = ()) -> Any:
     """The cached system of (source, seed, build overrides), built on first use."""
     key = (source.token, int(seed), build)
@@ -238,6 +240,7 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
     return out
 
 
+@one_blas_thread
 def run_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
     """Simulate one task; never raises for a failed simulation (the error is recorded).
 
