@@ -78,10 +78,12 @@ class Fmu:
             self.messages = self.logged.messages
             self.fmu = self.logged.fmu
         else:
-            from fmpy.fmi3 import FMU3Slave
+            from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-            self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=where,
-                                 modelIdentifier=self.md.coSimulation.modelIdentifier)
+            cls, part = (FMU3Slave, self.md.coSimulation) if kind == "cs" else (
+                FMU3Model, self.md.modelExchange)
+            self.fmu = cls(guid=self.md.guid, unzipDirectory=where,
+                           modelIdentifier=part.modelIdentifier)
             self.fmu.instantiate(logMessage=self._log)
         self.component = self.fmu.component
 
@@ -418,7 +420,25 @@ def null_args(version: str, fmu: str, where: str) -> None:
                 m, None, 3)),
         ]
     else:
+        me = Fmu(version, fmu, where, kind="me")
+        me.start()  # event mode
+        m = me.component
         calls += [
+            ("ME UpdateDiscreteStates outs", me, lambda: _raw(
+                lib, "fmi3UpdateDiscreteStates", V, V, V, V, V, V, V)(
+                m, None, None, None, None, None, None)),
+            ("ME EnterContinuousTimeMode", me, lambda: _raw(lib, "fmi3EnterContinuousTimeMode",
+                                                            V)(m)),
+            ("ME CompletedIntegratorStep outs", me, lambda: _raw(
+                lib, "fmi3CompletedIntegratorStep", V, INT, V, V)(m, 0, None, None)),
+            ("ME SetContinuousStates x", me, lambda: _raw(lib, "fmi3SetContinuousStates", V, V, Z)(
+                m, None, 3)),
+            ("ME GetContinuousStates x", me, lambda: _raw(lib, "fmi3GetContinuousStates", V, V, Z)(
+                m, None, 3)),
+            ("ME GetDerivatives dx", me, lambda: _raw(
+                lib, "fmi3GetContinuousStateDerivatives", V, V, Z)(m, None, 3)),
+            ("ME GetNominals", me, lambda: _raw(lib, "fmi3GetNominalsOfContinuousStates", V, V, Z)(
+                m, None, 3)),
             ("GetNumberOfContinuousStates", f, lambda: _raw(
                 lib, "fmi3GetNumberOfContinuousStates", V, V)(c, None)),
             ("GetNumberOfEventIndicators", f, lambda: _raw(
