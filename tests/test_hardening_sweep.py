@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 
 import floatsys
 from floatsys.errors import SweepError
-from floatsys.sweeps import core, store
+from floatsys.sweeps import connect, store
 
 distributed = pytest.importorskip("distributed")
 
@@ -127,7 +127,7 @@ def _bounded(fn: Any) -> tuple[BaseException | None, float]:
                                         ("garbage", "not the Dask protocol"),
                                         ("silent", "did not answer within 2 s")])
 def test_a_server_that_is_not_a_scheduler_is_refused(model, mode, text, monkeypatch):
-    monkeypatch.setattr(core, "CONNECT_TIMEOUT", TIMEOUT)
+    monkeypatch.setattr(connect, "CONNECT_TIMEOUT", TIMEOUT)
     server = _Server(mode)
     address = f"tcp://127.0.0.1:{server.port}"
     try:
@@ -139,7 +139,7 @@ def test_a_server_that_is_not_a_scheduler_is_refused(model, mode, text, monkeypa
 
 
 def test_an_unused_port_is_refused_after_the_timeout(model, monkeypatch):
-    monkeypatch.setattr(core, "CONNECT_TIMEOUT", TIMEOUT)
+    monkeypatch.setattr(connect, "CONNECT_TIMEOUT", TIMEOUT)
     s = socket.socket()
     s.bind(("127.0.0.1", 0))
     port = s.getsockname()[1]
@@ -154,7 +154,7 @@ def test_an_unused_port_is_refused_after_the_timeout(model, monkeypatch):
 def test_cli_names_the_address_without_a_traceback(model, monkeypatch, capsys):
     from floatsys.cli import main
 
-    monkeypatch.setattr(core, "CONNECT_TIMEOUT", TIMEOUT)
+    monkeypatch.setattr(connect, "CONNECT_TIMEOUT", TIMEOUT)
     server = _Server("garbage")
     try:
         rc = main(["sweep", model, "--grid", "H=1,2", "--tf", "12", "--dt", "0.1",
@@ -168,7 +168,7 @@ def test_cli_names_the_address_without_a_traceback(model, monkeypatch, capsys):
 
 def test_a_real_scheduler_answers_the_probe():
     with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as c:
-        ident = core.probe_scheduler(c.scheduler_address, TIMEOUT)
+        ident = connect.probe_scheduler(c.scheduler_address, TIMEOUT)
     assert ident["type"] == "Scheduler"
 
 

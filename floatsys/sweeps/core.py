@@ -13,8 +13,8 @@ import numpy as np
 import xarray as xr
 
 from floatsys.errors import FloatsysError, SimulationError, SweepError
+from floatsys.sweeps import connect, power, store, worker
 from floatsys.sweeps import grid as grid_mod
-from floatsys.sweeps import power, store, worker
 
 #: Default local cluster: one single-threaded worker process per core of a 2-core machine
 #: (CasADi integrators hold the GIL, so threads would not run tasks in parallel).
@@ -24,8 +24,6 @@ LOCAL_WORKERS = 2
 #: A task lost with its worker is rescheduled by the scheduler itself
 #: (``distributed.scheduler.allowed-failures``, default 3).
 DEFAULT_RETRIES = 3
-#: Seconds to reach a Dask scheduler at an address and get its identity before giving up.
-CONNECT_TIMEOUT = 15.0
 _ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ws://")
 
 
@@ -213,86 +211,10 @@ def _check_scheduler(scheduler: Any) -> None:
     if isinstance(scheduler, str) and scheduler == "serial":
         return
     if isinstance(scheduler, str) and scheduler.startswith(_ADDRESS_PREFIXES):
-        probe_scheduler(scheduler, CONNECT_TIMEOUT)
+        connect.probe_scheduler(scheduler, connect.CONNECT_TIMEOUT)
         return
     raise SweepError(f"scheduler: expected None, 'serial', an address such as tcp://host:8786 "
                      f"or a distributed.Client, got {scheduler!r}")
-
-
-def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> dict[str, Any]:
-    """The identity of the Dask scheduler at ``address``, asked within ``timeout`` s.
-
-    A plain ``distributed.Client`` waits forever on a server that accepts and stays silent, and
-    reads the first bytes of anything else as a frame length (a 3 EiB allocation for an HTTP
-    reply). This asks one ``identity`` question on a comm of its own, in a thread with its own
-    event loop (so it also works under a running loop, e.g. Jupyter), and gives up at the
-    deadline whatever the other end does.
-
-    Parameters
-    ----------
-    address
-        ``tcp://host:port`` (or tls://, ws://, inproc://).
-    timeout
-        Deadline (s) for connecting and for the answer.
-
-    Returns
-    -------
-    dict
-        The scheduler's identity (``type`` is ``"Scheduler"``).
-
-    Raises
-    ------
-    SweepError
-        Nothing answered, or what answered is not a Dask scheduler.
-    """
-    import asyncio
-    import threading
-
-    try:
-        from distributed.comm import connect
-        from distributed.security import Security
-    except ImportError as exc:
-        raise SweepError(f"scheduler: {address} needs Dask distributed (pip install "
-                         f"'floatsys[sweep]'): {exc}") from None
-
-    async def ask() -> Any:
-        comm = await connect(address, timeout=timeout,
-                             **Security().get_connection_args("client"))
-        try:
-            await comm.write({"op": "identity", "reply": True})
-            return await comm.read()
-        finally:
-            comm.abort()
-
-    outcome: dict[str, Any] = {}
-
-    def run() -> None:
-        try:
-            outcome["reply"] = asyncio.run(asyncio.wait_for(ask(), timeout))
-        except BaseException as exc:  # MemoryError from a garbage frame length included
-            outcome["error"] = exc
-
-    thread = threading.Thread(target=run, name="floatsys-scheduler-probe", daemon=True)
-    thread.start()
-    thread.join(timeout + 5.0)
-    hint = "; is a Dask scheduler (dask scheduler) listening there?"
-    if thread.is_alive():
-        raise SweepError(f"scheduler: {address} did not answer within {timeout:g} s{hint}")
-    exc = outcome.get("error")
-    if isinstance(exc, TimeoutError | asyncio.TimeoutError):
-        raise SweepError(f"scheduler: {address} did not answer within {timeout:g} s{hint}")
-    if isinstance(exc, MemoryError | ValueError | EOFError):
-        raise SweepError(f"scheduler: {address} answered with bytes that are not the Dask "
-                         f"protocol ({type(exc).__name__}: {str(exc)[:120]}){hint}")
-    if exc is not None:
-        text = str(exc).strip().splitlines()
-        raise SweepError(f"scheduler: cannot talk to {address} ({type(exc).__name__}"
-                         f"{': ' + text[0][:200] if text else ''}){hint}")
-    reply = outcome.get("reply")
-    if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
-        raise SweepError(f"scheduler: {address} answered, but not as a Dask scheduler "
-                         f"(reply {str(reply)[:80]!r}){hint}")
-    return reply
 
 
 class _Runner:
@@ -321,7 +243,7 @@ class _Runner:
                                  f"tcp://host:8786 or a distributed.Client, got "
                                  f"{self.scheduler!r}")
             try:
-                self.client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT:g}s")
+                self.client = Client(self.scheduler, timeout=f"{connect.CONNECT_TIMEOUT:g}s")
             except Exception as exc:  # whatever the client raised: say so, naming it
                 raise SweepError(f"scheduler: cannot connect to {self.scheduler}: "
                                  f"{type(exc).__name__}: {exc}") from exc
@@ -416,7 +338,9 @@ def sweep(
     scheduler
         ``None``: a LocalCluster (2 worker processes, 1 thread each), closed afterwards;
         ``"serial"``: in this process; ``"tcp://host:port"``: an existing Dask scheduler (the
-        model file must exist at the same path on the workers); or a ``distributed.Client``.
+        model file must exist at the same path on the workers), asked for its identity within
+        :data:`floatsys.sweeps.connect.CONNECT_TIMEOUT` (15 s) before any work; or a
+        ``distributed.Client``.
     out
         NetCDF file of the result (written atomically); task records are saved as they finish
         in ``<out>.parts/``.
