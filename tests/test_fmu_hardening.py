@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fmpy import extract
 from fmu_doubles import HeaveBuoy
@@ -120,3 +121,32 @@ def test_null_arguments_are_errors_with_messages(built):
         assert c["status"] == 3, name
         if c["expects_message"]:
             assert c["errors"], name
+
+
+@pytest.mark.parametrize("method", [0, 1])
+def test_a_state_taken_after_a_solver_failure_restores(tmp_path, method):
+    """Every state the FMU makes passes the checks: after a failed step the state holds the
+    last finite values and their time (x' = x^2 leaves every bound at t = 1)."""
+    from fmpy.fmi1 import FMICallException
+    from fmu_doubles import BlowUp
+    from fmu_support import Logged
+
+    fmu = export_fmu(BlowUp(), tmp_path / "blow.fmu", build_dir=tmp_path / "b")
+    i = Logged(fmu)
+    try:
+        i.fmu.setupExperiment(startTime=0.0)
+        i.fmu.setInteger([i.vr["solver.method"]], [method])
+        i.fmu.enterInitializationMode()
+        i.fmu.exitInitializationMode()
+        i.fmu.doStep(0.0, 0.5)
+        with pytest.raises(FMICallException):
+            i.fmu.doStep(0.5, 1.0)
+        t_last = i.fmu.getRealStatus(2)  # fmi2LastSuccessfulTime
+        assert 0.5 <= t_last < 1.5  # the numerical solution may outlive t = 1 a little
+        x_last = i.get("body.heave")[0]
+        assert np.isfinite(x_last) and x_last >= 2.0
+        blob = i.fmu.serializeFMUstate(i.fmu.getFMUstate())
+        i.fmu.setFMUstate(i.fmu.deSerializeFMUstate(blob))  # accepted: no exception
+        assert i.get("body.heave")[0] == x_last
+    finally:
+        i.fmu.freeInstance()
