@@ -255,6 +255,16 @@ def test_clean_resume_warns_nothing(model, reference, tmp_path):
     np.testing.assert_array_equal(ds["absorbed_power"].values, ref["absorbed_power"].values)
 
 
+@pytest.mark.parametrize("text", ["[[1], 2]", "3", "null", "{not json"])
+def test_a_damaged_manifest_is_a_clear_error(model, reference, tmp_path, text):
+    ref_out, _ = reference
+    out = tmp_path / "sweep.nc"
+    shutil.copytree(store.parts_dir(ref_out), store.parts_dir(out))
+    (store.parts_dir(out) / "manifest.json").write_text(text)
+    with pytest.raises(SweepError, match="manifest"):
+        floatsys.sweep(model, GRID, out=out, resume=True, **RUN)
+
+
 TASKS = {"a": [0, 0], "b": [0, 1]}
 SCHEMA = {"absorbed_power": (None, [], "W", ""), "rms_motion": ("motion", ["x.heave"], "m", "")}
 GOOD = {"key": "a", "index": [0, 0], "status": "ok", "error": "",

@@ -97,6 +97,9 @@ class RecordStore:
                 old = json.loads(mpath.read_text(encoding="utf-8"))
             except (OSError, ValueError) as exc:
                 raise SweepError(f"{mpath}: cannot read the sweep manifest: {exc}") from exc
+            if not isinstance(old, dict):
+                raise SweepError(f"{mpath}: not a sweep manifest (a JSON {type(old).__name__}); "
+                                 "run without --resume to start again")
             if old != json.loads(text):
                 diff = sorted(k for k in set(old) | set(manifest)
                               if old.get(k) != json.loads(text).get(k))
