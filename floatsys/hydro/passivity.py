@@ -282,14 +282,18 @@ def least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
     return -r[:n] / r[-1]
 
 
-def warn_not_passive(fit: RadiationFit) -> None:
-    """Warn loudly that a model is not passive, with the size of the violation."""
+def warn_not_passive(fit: RadiationFit, stacklevel: int = 3) -> None:
+    """Warn loudly that a model is not passive, with the size of the violation.
+
+    ``stacklevel`` as :func:`warnings.warn`'s, counted from this function (fit_radiation
+    passes the level of its own caller, past its helper and its one_blas_thread wrapper).
+    """
     margin, w = fit.passivity()
     warnings.warn(
         f"radiation state space is NOT passive: H + H^H has a negative eigenvalue of "
         f"{margin:.3g} relative to its largest at w = {w:.4g} rad/s (it can add energy)",
         PassivityWarning,
-        stacklevel=3,
+        stacklevel=stacklevel,
     )
 
 

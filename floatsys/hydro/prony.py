@@ -59,6 +59,7 @@ from floatsys.hydro.statespace import (
 from floatsys.hydro.statespace import (
     enforce_passivity as make_passive,
 )
+from floatsys.reproducible import one_blas_thread
 
 __all__ = ["DEFAULT_TOLERANCE", "FitWarning", "PairFit", "admissible_poles", "band_edge_poles",
            "clean_poles", "fit_pair", "fit_radiation", "matrix_pencil_poles"]
@@ -90,6 +91,7 @@ class FitWarning(UserWarning):
 
 
 
+@one_blas_thread
 def fit_radiation(
     hydro: xr.Dataset,
     *,
@@ -182,7 +184,7 @@ def fit_radiation(
             f"max_order={max_order} for "
             + ", ".join(not_met) + "; the best fit was kept",
             FitWarning,
-            stacklevel=2,
+            stacklevel=3,  # the caller, past the one_blas_thread wrapper
         )
     report = build_report(dofs, fits, skipped, model, tolerance, iterations, data.irf,
                           dt=data.dt, w_data=data.w_data, band=data.band)
@@ -403,7 +405,7 @@ def _passive_model(data: _PairData, fits: dict[tuple[int, int], PairFit],
         if enforce_passivity:
             model, iterations = make_passive(model, band=_bands(data, fits))
         else:
-            warn_not_passive(model)
+            warn_not_passive(model, stacklevel=5)
     if not iterations:
         return model, 0
     met_before = {p for p, f in fits.items() if f.converged}
@@ -440,7 +442,7 @@ def _passive_model(data: _PairData, fits: dict[tuple[int, int], PairFit],
         iterations += more
         _rescore(fits, model, data, tolerance)
         if not model.is_passive:
-            warn_not_passive(model)
+            warn_not_passive(model, stacklevel=5)
     return model, iterations
 
 

@@ -13,8 +13,8 @@ import numpy as np
 import xarray as xr
 
 from floatsys.errors import FloatsysError, SimulationError, SweepError
+from floatsys.sweeps import connect, power, store, worker
 from floatsys.sweeps import grid as grid_mod
-from floatsys.sweeps import power, store, worker
 
 #: Default local cluster: one single-threaded worker process per core of a 2-core machine
 #: (CasADi integrators hold the GIL, so threads would not run tasks in parallel).
@@ -24,6 +24,7 @@ LOCAL_WORKERS = 2
 #: A task lost with its worker is rescheduled by the scheduler itself
 #: (``distributed.scheduler.allowed-failures``, default 3).
 DEFAULT_RETRIES = 3
+_ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ws://")
 
 
 def _seeds(seeds: Any) -> list[int]:
@@ -207,8 +208,10 @@ def _progress(total: int, enabled: bool) -> Any:
 def _check_scheduler(scheduler: Any) -> None:
     if scheduler is None or type(scheduler).__name__ == "Client":
         return
-    if isinstance(scheduler, str) and (scheduler == "serial" or scheduler.startswith(
-            ("tcp://", "tls://", "inproc://", "ws://"))):
+    if isinstance(scheduler, str) and scheduler == "serial":
+        return
+    if isinstance(scheduler, str) and scheduler.startswith(_ADDRESS_PREFIXES):
+        connect.probe_scheduler(scheduler, connect.CONNECT_TIMEOUT)
         return
     raise SweepError(f"scheduler: expected None, 'serial', an address such as tcp://host:8786 "
                      f"or a distributed.Client, got {scheduler!r}")
@@ -240,9 +243,10 @@ class _Runner:
                                  f"tcp://host:8786 or a distributed.Client, got "
                                  f"{self.scheduler!r}")
             try:
-                self.client = Client(self.scheduler, timeout="15s")
-            except (OSError, TimeoutError) as exc:
-                raise SweepError(f"scheduler: cannot connect to {self.scheduler}: {exc}") from exc
+                self.client = Client(self.scheduler, timeout=f"{connect.CONNECT_TIMEOUT:g}s")
+            except Exception as exc:  # whatever the client raised: say so, naming it
+                raise SweepError(f"scheduler: cannot connect to {self.scheduler}: "
+                                 f"{type(exc).__name__}: {exc}") from exc
             self.own_client = True
         elif type(self.scheduler).__name__ == "Client":
             self.client = self.scheduler
@@ -334,7 +338,9 @@ def sweep(
     scheduler
         ``None``: a LocalCluster (2 worker processes, 1 thread each), closed afterwards;
         ``"serial"``: in this process; ``"tcp://host:port"``: an existing Dask scheduler (the
-        model file must exist at the same path on the workers); or a ``distributed.Client``.
+        model file must exist at the same path on the workers), asked for its identity within
+        :data:`floatsys.sweeps.connect.CONNECT_TIMEOUT` (15 s) before any work; or a
+        ``distributed.Client``.
     out
         NetCDF file of the result (written atomically); task records are saved as they finish
         in ``<out>.parts/``.
@@ -446,8 +452,9 @@ def sweep(
         getattr(metrics, "__qualname__", "callable"), "x0": repr(settings.x0),
         "solver_options": repr(settings.solver_options),
     }
-    records = store.RecordStore(out_path, manifest, resume)
     tasks = grid_mod.make_tasks(g, seed_list, build_of)
+    records = store.RecordStore(out_path, manifest, resume,
+                                tasks={t.key: t.index for t in tasks}, schema=_schema(model))
     pending = [task for task in tasks if not records.done(task.key)]
 
     bar = _progress(len(tasks), progress)
