@@ -89,8 +89,10 @@ def test_met_is_exactly_the_in_band_error_against_the_tolerance():
 def test_tolerance_miss_warns_with_the_errors():
     p, r = physical_kernel()
     hydro = synthetic_hydro(np.linspace(0.02, 8.0, 400), {(2, 2): (p, r)})
-    with pytest.warns(FitWarning, match=r"largest in-band error.*B [0-9.]+ %"):
+    with pytest.warns(FitWarning, match=r"largest in-band error.*B [0-9.]+ %") as record:
         fit_radiation(hydro, tolerance=1e-6, max_order=2)
+    # the warning points at the caller (past fit_radiation's one_blas_thread wrapper)
+    assert all(r.filename == __file__ for r in record if r.category is FitWarning)
 
 
 @pytest.fixture(scope="module")
