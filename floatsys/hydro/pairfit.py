@@ -133,7 +133,7 @@ def admissible_poles(poles: np.ndarray, omega: np.ndarray, w_data: float) -> np.
 
 
 #: Frequencies of the per-pair passivity constraint (log grid, plus the poles' frequencies).
-PASSIVE_GRID_POINTS = 200
+PASSIVE_GRID_POINTS = 120
 
 
 def passive_rows(poles: np.ndarray, omega: np.ndarray) -> np.ndarray:

@@ -3,8 +3,8 @@
 Given starting poles ``a_n`` and samples ``f(iw_k)``, one iteration solves the linear least
 squares ``sum_n c_n / (s - a_n) - f(s) sum_n d_n / (s - a_n) ~ f(s)`` (real and imaginary
 parts weighted separately) and moves the poles to the zeros of
-``sigma(s) = 1 + sum_n d_n / (s - a_n)``: the eigenvalues of ``A - b d^T`` for a real
-realisation ``(A, b, d^T)`` of the sum. Unstable zeros are reflected. The fit of the residues
+``sigma(s) = 1 + sum_n d_n / (s - a_n)``: the eigenvalues of ``diag(a) - 1 d^T`` (the
+complex diagonal realisation of the sum). Unstable zeros are reflected. The fit of the residues
 is left to the caller (it adds the zero-frequency constraint). Used by
 :func:`floatsys.hydro.pairfit.fit_pair` to place the poles where the in-band error of
 ``B(w)`` and ``A(w) - A_inf`` is smallest, rather than where K(t)'s samples put them.
@@ -17,7 +17,7 @@ import numpy as np
 from floatsys.hydro.pencil import basis_freq, complex_residues, conjugate_closed
 
 #: Relocation iterations (the poles of smooth radiation data settle in 2-4).
-ITERATIONS = 5
+ITERATIONS = 4
 
 
 def relocate_poles(
@@ -49,8 +49,6 @@ def relocate_poles(
         Stable, conjugate-closed poles (1/s), as many as given. The starting poles come back
         unchanged when a step is singular (too few frequencies for the order).
     """
-    from floatsys.hydro.statespace import modal_realisation
-
     p = conjugate_closed(poles)
     n = p.size
     if n == 0 or 2 * omega.size < 2 * n:
@@ -65,8 +63,7 @@ def relocate_poles(
         if not np.all(np.isfinite(x)):
             break
         ps, rs = complex_residues(p, x[n:])
-        a, b, c = modal_realisation(ps, rs)
-        z = np.linalg.eigvals(a - b @ c)
+        z = np.linalg.eigvals(np.diag(ps) - np.ones((ps.size, 1)) @ rs[None, :])
         new = conjugate_closed(z)
         if new.size != n or not np.all(np.isfinite(new)):
             break
