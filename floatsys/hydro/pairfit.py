@@ -20,6 +20,7 @@ Poles
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,6 +161,83 @@ def _band_errors(h: np.ndarray, omega: np.ndarray, in_band: np.ndarray, b: np.nd
     return err_b, err_a
 
 
+def _solver(k: np.ndarray, t: np.ndarray, w: np.ndarray, b_data: np.ndarray,
+            a_data: np.ndarray, in_band: np.ndarray, weight: np.ndarray, sb: float, sa: float,
+            refit: str, zero_dc: bool, passive: bool, tolerance: float) -> tuple:
+    """The residue fit of a pole set (``solve``) and the scored fit (``candidate``)."""
+    wu, bu, au = w, b_data, a_data
+    safe_w = np.where(wu > 0, wu, np.inf)
+    h_data = bu + 1j * wu * au
+    k_norm = np.linalg.norm(k) / np.sqrt(k.size)
+    h_norm = np.linalg.norm(h_data) / np.sqrt(max(h_data.size, 1))
+
+    def solve(poles: np.ndarray) -> np.ndarray:
+        phw = basis_freq(poles, wu)
+        if refit == "band":
+            lhs = np.vstack([phw.real * (weight / sb)[:, None],
+                             phw.imag * (weight / (sa * safe_w))[:, None]])
+            rhs = np.concatenate([bu * weight / sb, np.where(wu > 0, au, 0.0) * weight / sa])
+        elif refit == "joint" and h_norm > 0:
+            phi = basis(poles, t)
+            lhs = np.vstack([phi / k_norm / np.sqrt(k.size),
+                             phw.real / h_norm / np.sqrt(wu.size),
+                             phw.imag / h_norm / np.sqrt(wu.size)])
+            rhs = np.concatenate([k / k_norm / np.sqrt(k.size),
+                                  h_data.real / h_norm / np.sqrt(wu.size),
+                                  h_data.imag / h_norm / np.sqrt(wu.size)])
+        else:
+            lhs, rhs = basis(poles, t), k
+        eq = zero_dc_row(poles) if zero_dc else np.zeros((1, lhs.shape[1]))
+        x = (lstsq_equality(lhs, rhs, eq) if zero_dc
+             else np.linalg.lstsq(lhs, rhs, rcond=None)[0])
+        if passive:
+            g = passive_rows(poles, w)
+            re_h = g @ x
+            if re_h.min() < -1e-9 * max(float(np.abs(re_h).max()), 1e-300):
+                xc = lstsq_constrained(lhs, rhs, eq, g, np.zeros(g.shape[0]))
+                if xc is not None:
+                    return xc
+        return x
+
+    def candidate(poles: np.ndarray, reflected: int, n_edge: int) -> PairFit:
+        coef = solve(poles)
+        h_fit = basis_freq(poles, w) @ coef
+        err_b, err_a = _band_errors(h_fit, w, in_band, b_data, a_data, sb, sa)
+        r2_k = r_squared(k, basis(poles, t) @ coef)
+        pos = w > 0
+        ps, rs = complex_residues(poles, coef)
+        return PairFit(ps, rs, int(ps.size), r2_k, r_squared(b_data, h_fit.real),
+                       r_squared(a_data[pos], h_fit.imag[pos] / w[pos]),
+                       max(err_b, err_a) <= tolerance, reflected, k.size, n_edge,
+                       err_b, err_a)
+
+    return solve, candidate
+
+
+def _search(candidates: Callable[[int], tuple[list[PairFit], list[PairFit]]],
+            n_orders: int) -> PairFit | None:
+    """The lowest order whose best candidate without band-edge poles meets the tolerance;
+    failing that, the lowest that meets it with them; failing that, the smallest error."""
+    best: PairFit | None = None
+    fallback: PairFit | None = None
+    best_edge: PairFit | None = None
+    for order in range(1, n_orders + 1):
+        free, with_edge = candidates(order)
+        if free:
+            cand = min(free, key=lambda c: c.error)
+            if cand.converged:
+                return cand
+            if best is None or cand.error < best.error:
+                best = cand
+        if with_edge:
+            cand = min(with_edge, key=lambda c: c.error)
+            if cand.converged and fallback is None:
+                fallback = cand
+            if best_edge is None or cand.error < best_edge.error:
+                best_edge = cand
+    return fallback if fallback is not None else (best if best is not None else best_edge)
+
+
 def fit_pair(
     k: np.ndarray,
     dt: float,
@@ -234,54 +312,13 @@ def fit_pair(
     t = dt * np.arange(k.size)
     v = pencil_svd(k, None)[1] if pencil_v is None else pencil_v
     weight = np.where(in_band, 1.0, OUT_OF_BAND_WEIGHT)
-    wu, bu, au = w, b_data, a_data
-    safe_w = np.where(wu > 0, wu, np.inf)
-    h_data = bu + 1j * wu * au
-    k_norm = np.linalg.norm(k) / np.sqrt(k.size)
-    h_norm = np.linalg.norm(h_data) / np.sqrt(max(h_data.size, 1))
-
-    def solve(poles: np.ndarray) -> np.ndarray:
-        phw = basis_freq(poles, wu)
-        if refit == "band":
-            lhs = np.vstack([phw.real * (weight / sb)[:, None],
-                             phw.imag * (weight / (sa * safe_w))[:, None]])
-            rhs = np.concatenate([bu * weight / sb, np.where(wu > 0, au, 0.0) * weight / sa])
-        elif refit == "joint" and h_norm > 0:
-            phi = basis(poles, t)
-            lhs = np.vstack([phi / k_norm / np.sqrt(k.size),
-                             phw.real / h_norm / np.sqrt(wu.size),
-                             phw.imag / h_norm / np.sqrt(wu.size)])
-            rhs = np.concatenate([k / k_norm / np.sqrt(k.size),
-                                  h_data.real / h_norm / np.sqrt(wu.size),
-                                  h_data.imag / h_norm / np.sqrt(wu.size)])
-        else:
-            lhs, rhs = basis(poles, t), k
-        eq = zero_dc_row(poles) if zero_dc else np.zeros((1, lhs.shape[1]))
-        x = (lstsq_equality(lhs, rhs, eq) if zero_dc
-             else np.linalg.lstsq(lhs, rhs, rcond=None)[0])
-        if passive:
-            g = passive_rows(poles, w)
-            re_h = g @ x
-            if re_h.min() < -1e-9 * max(float(np.abs(re_h).max()), 1e-300):
-                xc = lstsq_constrained(lhs, rhs, eq, g, np.zeros(g.shape[0]))
-                if xc is not None:
-                    return xc
-        return x
-
-    def candidate(poles: np.ndarray, reflected: int, n_edge: int) -> PairFit:
-        coef = solve(poles)
-        h_fit = basis_freq(poles, w) @ coef
-        err_b, err_a = _band_errors(h_fit, w, in_band, b_data, a_data, sb, sa)
-        r2_k = r_squared(k, basis(poles, t) @ coef)
-        pos = w > 0
-        ps, rs = complex_residues(poles, coef)
-        return PairFit(ps, rs, int(ps.size), r2_k, r_squared(b_data, h_fit.real),
-                       r_squared(a_data[pos], h_fit.imag[pos] / w[pos]),
-                       max(err_b, err_a) <= tolerance, reflected, k.size, n_edge,
-                       err_b, err_a)
+    safe_w = np.where(w > 0, w, np.inf)
+    h_data = b_data + 1j * w * a_data
+    solve, candidate = _solver(k, t, w, b_data, a_data, in_band, weight, sb, sa, refit,
+                               zero_dc, passive, tolerance)
 
     def relocated(poles: np.ndarray, allow_edge: bool) -> np.ndarray:
-        moved = relocate_poles(poles, wu, h_data, weight / sb, weight / (sa * safe_w))
+        moved = relocate_poles(poles, w, h_data, weight / sb, weight / (sa * safe_w))
         keep = admissible_poles(moved, w, w_data)
         if not allow_edge:
             keep &= ~band_edge_poles(moved, w_data)
@@ -316,27 +353,8 @@ def fit_pair(
                         out.append(candidate(moved, reflected, n_edge))
         return free, with_edge
 
-    best: PairFit | None = None
-    fallback: PairFit | None = None
-    best_edge: PairFit | None = None
-    result: PairFit | None = None
-    for order in range(1, min(max_order, n_max) + 1):
-        free, with_edge = candidates(order)
-        if free:
-            cand = min(free, key=lambda c: c.error)
-            if cand.converged:
-                result = cand
-                break
-            if best is None or cand.error < best.error:
-                best = cand
-        if with_edge:
-            cand = min(with_edge, key=lambda c: c.error)
-            if cand.converged and fallback is None:
-                fallback = cand
-            if best_edge is None or cand.error < best_edge.error:
-                best_edge = cand
-    if result is None:
-        result = fallback if fallback is not None else (best if best is not None else best_edge)
+    n_orders = min(max_order, n_max)
+    result = _search(candidates, n_orders)
     if result is None:
         raise FitError("matrix pencil found no stable pole for this impulse response")
     ref_poles, _ = clean_poles(poles_from_v(v, dt, min(max_order, n_max)), dt)
