@@ -8,6 +8,7 @@ import sys
 from importlib import import_module
 
 from floatsys.errors import FloatsysError
+from floatsys.reporting import concise_warnings
 
 #: sub-command name -> module under floatsys.commands
 COMMANDS: dict[str, str] = {
@@ -48,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        with concise_warnings():
+            return int(args._run(args) or 0)
     except FloatsysError as exc:
         print(f"floatsys {args.command}: error: {exc}", file=sys.stderr)
         return 1

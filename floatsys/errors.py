@@ -9,6 +9,7 @@ field for model errors.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from os import PathLike
 
 
@@ -117,3 +118,31 @@ class OCPError(FloatsysError, ValueError):
 
 class SweepError(FloatsysError, RuntimeError):
     """A parameter sweep cannot be set up or resumed."""
+
+
+class FloatsysWarning(UserWarning):
+    """Base class of every warning floatsys issues on purpose.
+
+    The message is one self-contained line (the ``floatsys`` command prints it without
+    Python's source-line echo, see :mod:`floatsys.reporting`); ``details`` holds the longer
+    per-item lines (e.g. every data problem of a hydro file) for commands that list them.
+
+    Parameters
+    ----------
+    message
+        The concise line.
+    details
+        Longer lines behind it (may be empty).
+    """
+
+    def __init__(self, message: str = "", details: Sequence[str] = ()) -> None:
+        super().__init__(message)
+        self.details = tuple(str(d) for d in details)
+
+    def __reduce__(self) -> tuple[type, tuple[str, tuple[str, ...]]]:
+        # keeps the details through pickling (Dask workers send their warnings back)
+        return (type(self), (str(self), self.details))
+
+
+class ModelWarning(FloatsysWarning):
+    """A model choice floatsys made for the user that they should know about."""

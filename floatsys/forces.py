@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from floatsys.bodies import Body
-from floatsys.errors import ModelError
+from floatsys.errors import ModelError, ModelWarning
 from floatsys.kinematics import rotation_matrix
 
 
@@ -104,7 +104,7 @@ def matrix_stiffness(body: Body, c_file: np.ndarray, include_gravity: Any, g: fl
     if isinstance(include_gravity, str):
         warnings.warn(f"{source}: hydrostatics_include_gravity is {include_gravity!r}; body "
                       f"{body.name!r} takes the hydrostatic matrix as buoyancy only (WAMIT .hst "
-                      "convention) and adds gravity through its weight", stacklevel=3)
+                      "convention) and adds gravity through its weight", ModelWarning, stacklevel=3)
         include_gravity = False
     if include_gravity:
         mg = body.mass * g
@@ -197,7 +197,7 @@ def excitation_coefficients(omega: np.ndarray, beta: np.ndarray, w_grid: np.ndar
     if np.any(outside):
         warnings.warn(f"{owner}: {int(outside.sum())} of {omega.size} wave components lie outside "
                       f"the excitation data ({w_grid[0]:.4g}..{w_grid[-1]:.4g} rad/s); their "
-                      "excitation takes the value at the nearest end", stacklevel=3)
+                      "excitation takes the value at the nearest end", ModelWarning, stacklevel=3)
     w = np.clip(omega, w_grid[0], w_grid[-1])
     b = _wrap_direction(beta, b_grid, owner)
     # interpolate in omega for every heading, then linearly in heading

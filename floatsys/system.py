@@ -53,7 +53,7 @@ import numpy as np
 from floatsys.bodies import Body
 from floatsys.connections import LinearPTO, Tether, check_connection_bodies
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, DOF_POSITION_UNITS
-from floatsys.errors import ModelError
+from floatsys.errors import ModelError, ModelWarning
 from floatsys.forces import (
     TABLE_TOLERANCE,
     buoyancy_force,
@@ -625,7 +625,7 @@ class System:
         if body.hydrostatics == "matrix" and body.displacement == 0:
             warnings.warn(f"{body.name}: no displaced volume (Body.displacement = 0, none in the "
                           "hydro data): the constant buoyancy is set to balance the weight at "
-                          "the reference position (rho V = m)", stacklevel=4)
+                          "the reference position (rho V = m)", ModelWarning, stacklevel=4)
             return buoyancy_force(body, self.rho, self.g, volume=body.mass / self.rho)
         return buoyancy_force(body, self.rho, self.g)
 

@@ -89,8 +89,8 @@ def test_iea15_numeric_matches_out():
     num = read_wamit_numeric(shared_file(IEA15_NUMERIC), rho=1025.0, g=9.80665, **UNVALIDATED)
     _assert_same_run(out, num)
     assert num.sizes["wave_direction"] == 37
-    # No .out with the same stem: generic names, deep water assumed and said so.
-    assert list(num["body"].values) == ["body1"]
+    # No .out with the same stem: the body takes the file stem, deep water assumed and said so.
+    assert list(num["body"].values) == [shared_file(IEA15_NUMERIC).name.split(".")[0]]
     assert np.isinf(num.attrs["water_depth"])
     assert "assumed" in num.attrs["water_depth_source"]
     assert num.attrs["hydrostatics_include_gravity"] == 0
@@ -192,7 +192,7 @@ def test_baseline_copy_is_consistent_with_dimensionalisation(hemi):
     # .hst row "3 3 3.128583E+00": C33 = rho g L^2 Cbar; .1 PER = 0 row "3 3 1.039994E+00".
     assert float(ds["hydrostatic_stiffness"][2, 2]) == pytest.approx(1000 * 9.80665 * 3.128583)
     assert float(ds["added_mass_inf"][2, 2]) == pytest.approx(1000 * 1.039994)
-    assert list(ds["body"].values) == ["body1"]
+    assert list(ds["body"].values) == ["h"]  # no .out beside the set: named after the stem
 
 
 @pytest.mark.parametrize(

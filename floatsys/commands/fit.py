@@ -39,10 +39,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``floatsys fit``; returns the exit code."""
+    from floatsys.commands.hydro import read_hydro_cli
     from floatsys.hydro.prony import fit_radiation
     from floatsys.io.dispatch import read_hydro
 
-    hydro = read_hydro(args.file, rho=args.rho, g=args.g)
+    hydro = read_hydro_cli(read_hydro, args.file, rho=args.rho, g=args.g)
     given = {"tolerance": args.tolerance, "max_order": args.max_order,
              "skip_threshold": args.skip_threshold}
     fit = fit_radiation(hydro, enforce_passivity=not args.no_passivity,

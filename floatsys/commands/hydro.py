@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import re
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -43,9 +45,27 @@ def run(args: argparse.Namespace) -> int:
                 raise HydroFileError("--added-mass-inf applies to Capytaine .nc files only",
                                      file=args.file)
             options["added_mass_inf"] = args.added_mass_inf
-        hydro = read_hydro(args.file, rho=args.rho, g=args.g, **options)
-    print(summary(hydro, [str(w.message) for w in caught]))
+        hydro = read_hydro_cli(read_hydro, args.file, rho=args.rho, g=args.g, **options)
+    # the one-line summary per file is for other commands; here every note is listed
+    messages = [m for w in caught for m in (getattr(w.message, "details", ()) or
+                                            (str(w.message),))]
+    print(summary(hydro, messages))
     return 0
+
+
+def read_hydro_cli(reader: Any, path: Any, **kwargs: Any) -> xr.Dataset:
+    """``reader(path, **kwargs)`` with a missing rho / g reported as the CLI flag to pass.
+
+    The library says ``pass rho=`` (its keyword); on the command line the fix is ``--rho``.
+    """
+    try:
+        return reader(path, **kwargs)
+    except HydroFileError as exc:
+        if exc.field is None or exc.field.rpartition("/")[2] not in ("rho", "g"):
+            raise
+        reason = re.sub(r"\b(rho|g)=(\d[\d.]*)?",
+                        lambda m: f"--{m[1]}" + (f" {m[2]}" if m[2] else ""), exc.reason)
+        raise type(exc)(reason, file=exc.file, line=exc.line, field=exc.field) from exc
 
 
 def _fmt_range(v: np.ndarray, unit: str) -> str:

@@ -32,7 +32,7 @@ import numpy as np
 import xarray as xr
 
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, dof_labels, split_dof_label
-from floatsys.errors import HydroDataError
+from floatsys.errors import FloatsysWarning, HydroDataError
 
 AXES = ("x", "y", "z")
 
@@ -43,7 +43,7 @@ AXES = ("x", "y", "z")
 SYMMETRY_WARN = 1e-2
 
 
-class HydroDataWarning(UserWarning):
+class HydroDataWarning(FloatsysWarning):
     """Something in the hydro data is suspicious but usable (reported, never silently fixed)."""
 
 
@@ -239,12 +239,14 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
 
     Errors: NaN or infinite values, frequencies not strictly ascending or not positive,
     non-positive rho, g or depth. Warnings: A or B asymmetric above 1 % (names the worst pair),
-    negative diagonal damping (says where and how much). The data are never changed.
+    negative diagonal damping (says where and how much), issued as ONE
+    :class:`HydroDataWarning` line per data set whose ``details`` hold the full notes. The data
+    are never changed.
 
     Returns
     -------
     list of str
-        The warning messages that were issued.
+        The full notes (one per problem) behind the warning.
     """
     src = ds.attrs.get("source", "<hydro data>")
     notes: list[str] = []
@@ -275,10 +277,12 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
             coord = ds[name]
             where = ", ".join(f"{d}={coord[d].values[i]}" for d, i in zip(dims, bad, strict=True))
             raise HydroDataError(f"{src}: {name} has a non-finite value at {where}")
+    topics: list[str] = []
     for name in ("added_mass", "radiation_damping", "added_mass_inf"):
-        note = _asymmetry_note(ds, name)
-        if note:
-            notes.append(note)
+        found = _asymmetry_note(ds, name)
+        if found:
+            topics.append(found[0])
+            notes.append(found[1])
     b = ds["radiation_damping"].values
     diag = np.einsum("kii->ki", b)
     neg = diag < 0
@@ -287,22 +291,31 @@ def validate_hydro(ds: xr.Dataset) -> list[str]:
     floor = 1e-6 * np.abs(diag).max() if diag.size else 0.0
     neg &= np.abs(diag).max(axis=0)[None, :] > floor
     if np.any(neg):
+        labels, lowest, worst_pct = [], np.inf, 0.0
         for i in np.flatnonzero(neg.any(axis=0)):
             k = np.flatnonzero(neg[:, i])
             peak = np.abs(diag[:, i]).max()
             worst = diag[k, i].min()
+            pct = 100 * abs(worst) / peak if peak else 0.0
+            labels.append(str(ds["influenced_dof"].values[i]))
+            lowest, worst_pct = min(lowest, w[k[0]]), max(worst_pct, pct)
             notes.append(
                 f"radiation_damping[{ds['influenced_dof'].values[i]}] is negative at {k.size} "
                 f"frequencies ({w[k[0]]:.3g}..{w[k[-1]]:.3g} rad/s), worst {worst:.3g} "
-                f"({100 * abs(worst) / peak if peak else 0:.2g} % of its peak); data kept as read"
+                f"({pct:.2g} % of its peak); data kept as read"
             )
-    for note in notes:
-        warnings.warn(f"{src}: {note}", HydroDataWarning, stacklevel=2)
+        topics.append(f"negative radiation damping in {', '.join(labels)} (from "
+                      f"{lowest:.3g} rad/s, up to {worst_pct:.3g} % of the peak)")
+    if notes:
+        # one line per data set; the per-item notes ride along for `floatsys hydro`
+        warnings.warn(HydroDataWarning(f"{src}: {'; '.join(topics)}", details=notes),
+                      stacklevel=2)
     return notes
 
 
-def _asymmetry_note(ds: xr.Dataset, name: str) -> str | None:
-    """Describe the worst asymmetry of a radiation matrix variable, or None when negligible."""
+def _asymmetry_note(ds: xr.Dataset, name: str) -> tuple[str, str] | None:
+    """(short topic, full note) of the worst asymmetry of a radiation matrix variable, or
+    None when negligible."""
     a = ds[name].values
     a3 = a if a.ndim == 3 else a[None]
     diag_peak = np.abs(np.einsum("kii->ki", a3)).max(axis=0)
@@ -315,9 +328,10 @@ def _asymmetry_note(ds: xr.Dataset, name: str) -> str | None:
         return None
     i, j = np.unravel_index(int(np.argmax(rel)), rel.shape)
     n_bad = int(np.count_nonzero(np.triu(rel > SYMMETRY_WARN, 1)))
-    return (
-        f"{name} is not symmetric: ({ds['influenced_dof'].values[i]}, "
-        f"{ds['radiating_dof'].values[j]}) differs from its transpose by up to "
+    pair = f"({ds['influenced_dof'].values[i]}, {ds['radiating_dof'].values[j]})"
+    topic = f"{name} is not symmetric: {pair} up to {100 * worst:.1f} %"
+    return topic, (
+        f"{name} is not symmetric: {pair} differs from its transpose by up to "
         f"{100 * worst:.1f} % of sqrt(max|ii| max|jj|) ({n_bad} pairs above "
         f"{100 * SYMMETRY_WARN:g} %); data kept as read"
     )

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from floatsys.errors import FitError
+from floatsys.errors import FitError, FloatsysWarning
 from floatsys.hydro.irf import radiation_irf
 from floatsys.hydro.statespace import (
     RadiationFit,
@@ -64,7 +64,7 @@ EDGE_FRACTION = 0.1
 EDGE_WIDTH = 0.2
 
 
-class FitWarning(UserWarning):
+class FitWarning(FloatsysWarning):
     """A pair did not reach the requested tolerance at max_order (the best order is kept)."""
 
 

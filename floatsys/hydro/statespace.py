@@ -24,7 +24,7 @@ import numpy as np
 import scipy.linalg as sla
 import xarray as xr
 
-from floatsys.errors import FitError
+from floatsys.errors import FitError, FloatsysWarning
 
 #: Number of log-spaced frequencies of the passivity check (plus pole frequencies).
 PASSIVITY_GRID_POINTS = 1500
@@ -32,7 +32,7 @@ PASSIVITY_GRID_POINTS = 1500
 PASSIVITY_TOL = 1e-9
 
 
-class PassivityWarning(UserWarning):
+class PassivityWarning(FloatsysWarning):
     """The radiation model is not passive (it can add energy) and was not corrected."""
 
 

@@ -340,7 +340,10 @@ def build_hydro(
         )
     a_zero = None if co.abar_zero is None else rho_v * ulen**k * co.abar_zero
 
-    names = body_names_from_files(header.gdf_names if header is not None else None, co.n_body)
+    # a numeric set alone holds no names: its bodies take the file stem (buoy.1 -> buoy, the
+    # name Capytaine's buoy.nc beside it gives the same body; several: stem_1, stem_2, ...)
+    names = body_names_from_files(header.gdf_names if header is not None
+                                  else [co.file.name] * co.n_body, co.n_body)
     geometry: dict[str, np.ndarray | None] = {
         "body_origin": None, "displaced_volume": None,
         "center_of_buoyancy": None, "center_of_gravity": None,

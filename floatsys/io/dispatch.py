@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -50,8 +51,49 @@ def read_hydro(
         Neither the file nor the caller gives rho.
     HydroFileError
         Unknown format, truncated or corrupted file; the message names file, line and field.
+
+    Warns
+    -----
+    HydroDataWarning
+        At most one per call: every data problem of the file in one line (its ``details``
+        hold the full notes; ``floatsys hydro FILE`` lists them).
     """
     p = Path(path)
+    ds = None
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ds = _read(p, rho=rho, g=g, **options)
+    finally:
+        _report_once(p, ds, caught)
+    return ds
+
+
+def _report_once(p: Path, ds: xr.Dataset | None, caught: list[warnings.WarningMessage]) -> None:
+    """Re-issue the warnings of one read: the HydroDataWarnings merged into one line."""
+    from floatsys.hydro.data import HydroDataWarning
+
+    prefixes = [f"{x}: " for x in (None if ds is None else ds.attrs.get("source"), p) if x]
+    topics: list[str] = []
+    details: list[str] = []
+    for w in caught:
+        if not issubclass(w.category, HydroDataWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            continue
+        text = str(w.message)
+        for prefix in prefixes:
+            if text.startswith(prefix):
+                text = text[len(prefix):]
+                break
+        topics.append(text)
+        details.extend(getattr(w.message, "details", ()) or (text,))
+    if topics:
+        warnings.warn(HydroDataWarning(f"{p}: {'; '.join(topics)} (details: floatsys hydro "
+                                       f"{p})", details=details), stacklevel=3)
+
+
+def _read(p: Path, *, rho: float | None, g: float | None, **options: Any) -> xr.Dataset:
+    """The reader for the file's format."""
     name = p.name.lower()
     if name.endswith(".out") or name.endswith(".out.wamit"):
         from floatsys.io.wamit import read_wamit_out

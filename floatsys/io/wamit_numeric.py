@@ -31,8 +31,9 @@ excitation = Froude-Krylov + diffraction.
 The numeric files state neither rho, g, ULEN, water depth nor body names. When a WAMIT
 ``.out`` with the same stem lies beside them (``stem.out`` or ``stem.out.wamit``) its header
 provides g, ULEN, depth, density (when printed), body names, origins, volumes and centres;
-otherwise L = 1, depth = inf (deep water, recorded in attrs), bodies ``body1``, ``body2``, ...,
-origins 0, and rho and g must come from the caller.
+otherwise L = 1, depth = inf (deep water, recorded in attrs), bodies named after the file
+stem (``buoy.1`` -> ``buoy``; several bodies ``buoy_1``, ``buoy_2``, ...), origins 0, and rho
+and g must come from the caller.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from floatsys import reporting
 from floatsys.errors import FloatsysError, SimulationError, SweepError
 from floatsys.sweeps import grid as grid_mod
 from floatsys.sweeps import power, store, worker
@@ -402,7 +403,10 @@ def sweep(
         raise SweepError("seeds: a ready System has one wave realisation; pass a model name or "
                          "a builder(seed=...) to sweep seeds")
 
-    probe = worker.get_system(source, seed_list[0])
+    shown: set[tuple[str, str]] = set()  # warnings shown once: main process and workers
+    with reporting.capture() as caught:
+        probe = worker.get_system(source, seed_list[0])
+    reporting.replay(caught, shown)
     model = probe.model("state_space" if radiation == "state_space" else "external")
     from floatsys.waves import IrregularWave
 
@@ -436,7 +440,9 @@ def sweep(
         metrics=None if metrics == "default" else metrics,
         solver_options=tuple(sorted((solver_options or {}).items())))
 
-    _dry_run(probe, model, settings)
+    with reporting.capture() as caught:
+        _dry_run(probe, model, settings)
+    reporting.replay(caught, shown)
 
     out_path = None if out is None else Path(out)
     manifest = {
@@ -452,13 +458,16 @@ def sweep(
 
     bar = _progress(len(tasks), progress)
     bar.update(len(tasks) - len(pending))
+    task_warnings: list[dict[str, Any]] = []
     try:
         with _Runner(scheduler, retries) as runner:
             for rec in runner.run(pending, source, settings):
+                task_warnings.extend(rec.pop("warnings", ()))
                 records.add(rec)
                 bar.update(1)
     finally:
         bar.close()
+        reporting.replay(task_warnings, shown)  # after the bar: it is not broken up
 
     grid_attrs = {}
     for key in g:

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from floatsys.errors import SweepError
+from floatsys.reporting import capture
 from floatsys.sweeps.grid import Task
 
 #: Systems kept per worker (LRU); enough for a few seeds x wave bands, bounded for long sweeps.
@@ -239,6 +240,23 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
 
 
 def run_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
+    """Simulate one task (:func:`simulate_task`) with its warnings captured, not printed.
+
+    Returns
+    -------
+    dict
+        The record of :func:`simulate_task` plus ``warnings``: the task's warnings as plain
+        records (:func:`floatsys.reporting.capture`); the main process shows each distinct
+        one once (:func:`floatsys.reporting.replay`), so workers never print over the
+        progress bar.
+    """
+    with capture() as caught:
+        record = simulate_task(task, source, settings)
+    record["warnings"] = caught
+    return record
+
+
+def simulate_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
     """Simulate one task; never raises for a failed simulation (the error is recorded).
 
     Returns
