@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from floatsys.commands.options import add_model_options, model_build_kwargs
 from floatsys.errors import FMUError
 
 
@@ -19,7 +20,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "FMU: C code of the model's CasADi ODE, an embedded stiff solver, no Python inside. "
         "The FMU is checked with fmpy (and fmutool when installed) after it is built.",
     )
-    p.add_argument("model", help="model name (single_body, two_body, rm3) or path to a .py file")
+    add_model_options(p)
     p.add_argument("--out", type=Path, required=True, help="the .fmu file to write")
     p.add_argument("--fmi", choices=("2", "3"), default="2", help="FMI version (default 2)")
     p.add_argument("--solver", choices=("rosenbrock", "rk4"), default="rosenbrock",
@@ -30,25 +31,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--rk4-step", type=float, default=0.01, help="default RK4 step (s)")
     p.add_argument("--identifier", help="model identifier (C name of the binary)")
     p.add_argument("--build-dir", type=Path, help="build folder (default fmu_build/<id>-fmiN)")
-    p.add_argument("--wave", choices=("regular", "irregular", "none"), help="wave kind")
-    p.add_argument("--height", type=float, help="regular wave height H (m)")
-    p.add_argument("--period", type=float, help="regular wave period (s)")
-    p.add_argument("--Hs", type=float, help="irregular sea significant height (m)")
-    p.add_argument("--Tp", type=float, help="irregular sea peak period (s)")
-    p.add_argument("--seed", type=int, help="irregular sea phase seed")
-    p.add_argument("--hydro", type=Path, help="hydro data file for the model")
     p.add_argument("--no-validate", action="store_true", help="skip fmpy/fmutool checks")
     return p
 
 
 def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
     """The model options given (``--solver`` is the FMU's own), as ``build`` keyword arguments."""
-    from floatsys.models_loader import build_kwargs
-
-    given = {"wave": args.wave, "height": args.height, "period": args.period, "Hs": args.Hs,
-             "Tp": args.Tp, "seed": args.seed,
-             "hydro_path": None if args.hydro is None else str(args.hydro)}
-    return build_kwargs(build, given, owner="fmu", flags={"hydro_path": "--hydro"})
+    return model_build_kwargs(build, args, owner="fmu")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -6,6 +6,8 @@ import argparse
 import math
 from typing import Any
 
+from floatsys.commands.options import add_model_options, model_build_kwargs
+
 KINDS = ("constant", "time_varying", "reactive")
 #: Default horizon, in wave periods.
 DEFAULT_PERIODS = 5
@@ -20,7 +22,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "the optimum is the periodic steady state over a whole number of wave periods; use "
         "--transient for a start-up from rest with the mean power taken over a window.",
     )
-    p.add_argument("model", help="model name (models/<name>.py) or path to a model file")
+    add_model_options(p)
     p.add_argument("--damper", default=None,
                    help="PTO or tether to optimise (default: 'pto', or the only damper)")
     p.add_argument("--kind", choices=KINDS, default="constant",
@@ -41,11 +43,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="reactive: |stroke| <= S_MAX (m)")
     p.add_argument("--transcription",
                    choices=("collocation", "multiple_shooting", "single_shooting"),
-                   default="collocation")
+                   default="collocation",
+                   help="how the ODE becomes the NLP: collocation (default; Gauss-Legendre, "
+                   "A-stable: stiff radiation poles do not limit --dt), multiple_shooting (RK4 "
+                   "per interval, continuity constraints at the nodes) or single_shooting (RK4 "
+                   "chained from the start: the smallest NLP, for damped systems and moderate "
+                   "horizons)")
     p.add_argument("--dt", type=float, default=None,
                    help="interval length (s); default: wave period / 20")
-    p.add_argument("--period", type=float, default=None, help="wave period (s) for the model")
-    p.add_argument("--height", type=float, default=None, help="wave height (m) for the model")
     p.add_argument("--out", metavar="RES.nc", default=None, help="write the result (NetCDF)")
     return p
 
@@ -85,9 +90,8 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.models_loader import load_model
     from floatsys.ocp import OptimalDamping, ReactiveControl, solve
 
-    overrides = {k: v for k, v in (("period", args.period), ("height", args.height))
-                 if v is not None}
-    system = load_model(args.model).build(**overrides)
+    module = load_model(args.model)
+    system = module.build(**model_build_kwargs(module.build, args, owner="ocp"))
     model = system.model("state_space")
     names = [s.name for s in model.parameters]
     key = "wave.period" if "wave.period" in names else "wave.Tp"

@@ -3,35 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from floatsys.commands import options
+from floatsys.commands.options import add_model_options, add_run_options, model_build_kwargs
 from floatsys.errors import ModelError
 
 DEFAULT_MODEL = "two_body"
 #: Runs longer than this many output steps show a progress bar.
 PROGRESS_STEPS = 20_000
-
-
-def _number(kind: str) -> Any:
-    """argparse type: a finite float, > 0 (``"positive"``) or >= 0 (``"nonnegative"``)."""
-
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        if not math.isfinite(v) or v < 0 or (kind == "positive" and v == 0):
-            bound = "> 0" if kind == "positive" else ">= 0"
-            raise argparse.ArgumentTypeError(f"must be finite and {bound}, got {text}")
-        return v
-
-    parse.__name__ = f"{kind} number"
-    return parse
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -43,37 +27,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "that defines build() with named keyword options (wave, tf, dt, ...). Options left out "
         "take the model's defaults.",
     )
-    p.add_argument("model", nargs="?", default=DEFAULT_MODEL,
-                   help=f"model name or path to a .py file (default: {DEFAULT_MODEL})")
+    add_model_options(p, model_default=DEFAULT_MODEL)
+    add_run_options(p)
     p.add_argument("--out", type=Path, help="results NetCDF file to write")
     p.add_argument("--plot", type=Path, help="motions plot (PNG, PDF, ...) to write")
-    p.add_argument("--tf", type=_number("positive"), help="simulated time (s)")
-    p.add_argument("--dt", type=_number("positive"), help="output step (s)")
-    p.add_argument("--solver", choices=("cvodes", "idas", "rk4"), help="integrator")
-    p.add_argument("--radiation", choices=("state_space", "convolution"),
-                   help="radiation memory method")
-    p.add_argument("--wave", choices=("regular", "irregular", "none"), help="wave kind")
-    p.add_argument("--height", type=_number("nonnegative"), help="regular wave height H (m)")
-    p.add_argument("--period", type=_number("positive"), help="regular wave period (s)")
-    p.add_argument("--Hs", type=_number("positive"), help="irregular sea significant height (m)")
-    p.add_argument("--Tp", type=_number("positive"), help="irregular sea peak period (s)")
-    p.add_argument("--seed", type=int, help="irregular sea phase seed")
-    p.add_argument("--hydro", type=Path, help="hydro data file for the model")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     return p
 
 
 def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
     """The CLI options given, as ``build`` keyword arguments (rejecting ones it lacks)."""
-    from floatsys.models_loader import build_kwargs
-
-    given = {
-        "wave": args.wave, "height": args.height, "period": args.period, "Hs": args.Hs,
-        "Tp": args.Tp, "seed": args.seed, "tf": args.tf, "dt": args.dt, "solver": args.solver,
-        "radiation": args.radiation,
-        "hydro_path": None if args.hydro is None else str(args.hydro),
-    }
-    return build_kwargs(build, given, owner="run", flags={"hydro_path": "--hydro"})
+    return model_build_kwargs(build, args, owner="run", run_options=True)
 
 
 def summary(ds: Any, wall: float) -> str:
@@ -122,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         raise ModelError(f"the model sets no {missing[0]}; pass --{missing[0]}", owner="run",
                          field=missing[0])
     n_steps = settings["tf"] / settings["dt"]
+    solver_options = options.solver_options(args, settings.get("solver"))
     ds = simulate(
         system,
         tf=settings["tf"],
@@ -130,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         radiation=settings.get("radiation", "state_space"),
         x0=settings.get("x0"),
         progress=not args.no_progress and n_steps > PROGRESS_STEPS,
+        solver_options=solver_options,
     )
     if args.out is not None:
         save_results(ds, args.out)

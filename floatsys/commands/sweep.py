@@ -7,6 +7,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from floatsys.commands import options
+from floatsys.commands.options import add_model_options, add_run_options, model_build_kwargs
 from floatsys.errors import SweepError
 
 
@@ -21,17 +23,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "parameter such as pto.damping or tether.damping. VALUES: start:stop:step (stop "
         "included), a,b,c or one number.",
     )
-    p.add_argument("model", help="model name (models/) or path to a .py file defining build()")
+    add_model_options(p, exclude=("seed",))
+    add_run_options(p)
     p.add_argument("--grid", action="append", default=[], metavar="KEY=VALUES", required=True,
                    help="a swept parameter, e.g. Hs=1:4:0.5 (repeat for more dimensions)")
     p.add_argument("--seeds", type=int, default=1, help="irregular-sea seeds per sea state")
-    p.add_argument("--tf", type=float, required=True, help="simulated time per task (s)")
-    p.add_argument("--dt", type=float, required=True, help="output step (s)")
-    p.add_argument("--solver", choices=("cvodes", "idas", "rk4"), help="integrator")
     p.add_argument("--transient", type=float,
                    help="start of the averaging window (s); default: the wave ramp time")
-    p.add_argument("--wave", choices=("regular", "irregular"),
-                   help="wave kind passed to the model (default: from the grid keys)")
     p.add_argument("--out", type=Path, help="sweep NetCDF file (task records in OUT.parts/)")
     p.add_argument("--resume", action="store_true",
                    help="keep the finished tasks of an interrupted sweep with the same --out")
@@ -66,6 +64,7 @@ def summary(ds: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``floatsys sweep``; returns 0, or 1 when every task failed."""
+    from floatsys.models_loader import load_model
     from floatsys.sweeps import plot_capture_width, plot_power_matrix, sweep
     from floatsys.sweeps.grid import parse_grid_specs
 
@@ -78,11 +77,21 @@ def run(args: argparse.Namespace) -> int:
         if v is not None and not math.isfinite(v):
             raise SweepError(f"--{flag}: must be finite, got {v}")
     grid = parse_grid_specs(args.grid)
-    overrides = {} if args.wave is None else {"wave": args.wave}
-    ds = sweep(args.model, grid, seeds=args.seeds, tf=args.tf, dt=args.dt, solver=args.solver,
-               scheduler=args.scheduler, out=args.out, resume=args.resume,
+    module = load_model(args.model)
+    overrides = model_build_kwargs(module.build, args, owner="sweep")
+    defaults = getattr(module, "RUN_DEFAULTS", {})
+    tf = args.tf if args.tf is not None else defaults.get("tf")
+    dt = args.dt if args.dt is not None else defaults.get("dt")
+    for flag, v in (("tf", tf), ("dt", dt)):
+        if v is None:
+            raise SweepError(f"--{flag}: the model sets no default {flag}; pass --{flag}")
+    solver = args.solver if args.solver is not None else defaults.get("solver")
+    radiation = args.radiation or defaults.get("radiation") or "state_space"
+    ds = sweep(args.model, grid, seeds=args.seeds, tf=tf, dt=dt, solver=args.solver,
+               radiation=radiation, scheduler=args.scheduler, out=args.out, resume=args.resume,
                progress=not args.no_progress, transient=args.transient,
-               model_overrides=overrides)
+               model_overrides=overrides,
+               solver_options=options.solver_options(args, solver))
     print(summary(ds))
     if args.out is not None:
         print(f"  results: {args.out}")

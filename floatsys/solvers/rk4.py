@@ -98,7 +98,8 @@ def integrate(
             if not np.all(np.isfinite(np.asarray(x))):
                 raise SimulationError(
                     f"rk4: non-finite state by t = {problem.t[k + m]:g} s (dt = {problem.dt:g} s "
-                    "may be too large for the stiffest mode; try substeps or cvodes)"
+                    "may be too large for the stiffest mode; try more substeps: "
+                    "solver_options={'substeps': N}, CLI --substeps N; or cvodes)"
                 )
             yield k, xs
             k += m
