@@ -3,18 +3,35 @@
 Schema of a results Dataset (SI units, rotations in rad):
 
 dims
-    ``time`` (s), ``body``, ``dof`` (surge sway heave roll pitch yaw), ``tether``, ``pto``.
+    ``time`` (s), ``body``, ``dof`` (surge sway heave roll pitch yaw), ``tether``, ``pto``,
+    ``parameter``, ``axis`` (x y z).
 variables
-    ``position`` (time, body, dof): displacement from the body's reference position x0;
-    ``velocity``, ``acceleration`` (same dims); ``eta`` (time): wave elevation at the origin;
-    ``force_<kind>`` (time, body, dof) for every force kind the system outputs (``excitation``,
-    ``radiation``, ``hydrostatic``, ``weight``, ``drag``, ``wind``, ``tether``, ``pto``,
-    ``user_<name>``); ``tether_tension``, ``tether_elongation`` (time, tether);
-    ``pto_force``, ``pto_power``, ``pto_relative_displacement``, ``pto_relative_velocity``
-    (time, pto). Any other system output is kept under its own name with dim ``time``.
+    ``position`` (time, body, dof): displacement of each body's reference point from its
+    reference position ``x0``, and rotation about it; ``velocity``, ``acceleration`` (same
+    dims); ``eta`` (time): wave elevation at the origin; ``force_<kind>`` (time, body, dof)
+    for every force kind the system outputs (``excitation``, ``radiation``, ``hydrostatic``,
+    ``weight``, ``drag``, ``wind``, ``tether``, ``pto``, ``user_<name>``);
+    ``tether_tension``, ``tether_elongation`` (time, tether); ``pto_force``, ``pto_power``,
+    ``pto_relative_displacement``, ``pto_relative_velocity`` (time, pto). Any other system
+    output is kept under its own name with dim ``time``.
+coordinates describing the inputs (:func:`describe_inputs`)
+    ``x0`` (body, axis; m): each body's reference position; ``parameter_value`` (parameter):
+    every model parameter of the run (tether and PTO coefficients, wave and wind
+    parameters), with ``parameter_unit``.
+units
+    Every ``units`` attribute is a unit string pint and UDUNITS read (``m/s^2``, ``N m``,
+    ``N s/m``). The per-DOF variables mix translations and rotations, so they have no single
+    ``units``: the coordinates ``position_unit``, ``velocity_unit``, ``acceleration_unit`` and
+    ``force_unit`` (dof) give each DOF's unit (the variable's ``units_by_dof`` attribute names
+    its coordinate); ``parameter_unit`` (parameter) likewise.
 attrs
     ``model``, ``solver``, ``radiation``, ``rtol``, ``atol``, ``dt``, ``tf``, ``wall_time_s``,
-    ``floatsys_version`` and solver statistics ``stats_<name>``.
+    ``floatsys_version`` and solver statistics ``stats_<name>``; the inputs: ``wave`` (one
+    line), ``wave_type``, ``wave_height`` / ``wave_period`` or ``wave_Hs`` / ``wave_Tp`` /
+    ``wave_spectrum`` / ``wave_seed``, ``wave_direction``, ``wave_ramp_time``,
+    ``water_depth``, ``hydro_source``, ``radiation_fit_states``, ``radiation_fit_orders``,
+    ``radiation_fit_tolerance``, ``connection_<name>`` (tether / PTO geometry) and
+    ``attribute_units``.
 
 The Dataset is built from the system's output names (see docs/architecture.md), so this module
 knows nothing about how the outputs were computed.
@@ -22,6 +39,7 @@ knows nothing about how the outputs were computed.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import tempfile
@@ -54,10 +72,20 @@ _CONNECTION_FIELDS = {
 _FORCE_RE = re.compile(r"^(.+)\.(" + "|".join(DOF_NAMES) + r")\.force_(.+)$")
 
 
-def _motion_units(kind: str) -> str:
-    t = {"position": "m", "velocity": "m/s", "acceleration": "m/s^2"}[kind]
-    r = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2"}[kind]
-    return f"{t} (translations), {r} (rotations)"
+#: Unit strings (pint / UDUNITS readable) of the per-DOF variables, translation and rotation.
+_DOF_UNITS = {
+    "position": ("m", "rad"),
+    "velocity": ("m/s", "rad/s"),
+    "acceleration": ("m/s^2", "rad/s^2"),
+    "force": ("N", "N m"),
+}
+
+
+def dof_unit_coordinate(kind: str) -> list[str]:
+    """The unit of each DOF (surge .. yaw) of a per-DOF variable kind (``"position"``,
+    ``"velocity"``, ``"acceleration"`` or ``"force"``), e.g. ``["m", "m", "m", "rad", ...]``."""
+    trans, rot = _DOF_UNITS[kind]
+    return [trans if d in ("surge", "sway", "heave") else rot for d in DOF_NAMES]
 
 
 def classify_output(name: str) -> tuple[str, Any] | None:
@@ -142,6 +170,9 @@ def build_results(
         "time": ("time", np.asarray(time, dtype=float), {"units": "s"}),
         "dof": ("dof", list(DOF_NAMES)),
     }
+    for kind in _DOF_UNITS:
+        coords[f"{kind}_unit"] = ("dof", dof_unit_coordinate(kind),
+                                  {"long_name": f"unit of {kind} variables in each DOF"})
     if bodies:
         coords["body"] = ("body", bodies)
     if tethers:
@@ -173,19 +204,163 @@ def build_results(
             data_vars[key] = ("time", values[row], {"units": output_units[row]})
 
     for var, arr in body_vars.items():
+        # translations and rotations differ in unit along dof: no single `units` attribute
+        # (pint / cf-xarray would reject prose); the `<kind>_unit` coordinate gives each DOF's
         if var in _MOTION_SUFFIX.values():
-            units = _motion_units(var)
-            long_name = f"body {var}" + (" (displacement from x0)" if var == "position" else "")
+            kind = var
+            long_name = {
+                "position": "displacement of the body reference point from its reference "
+                            "position x0 (variable x0), and rotation about it",
+                "velocity": "body velocity (time derivative of position)",
+                "acceleration": "body acceleration",
+            }[var]
         else:
-            units = "N (translations), N m (rotations)"
+            kind = "force"
             long_name = f"{var[len('force_'):]} force, global axes at the body reference point"
-        data_vars[var] = (("time", "body", "dof"), arr, {"units": units, "long_name": long_name})
+        data_vars[var] = (("time", "body", "dof"), arr,
+                          {"long_name": long_name, "units_by_dof": f"{kind}_unit"})
     for var, (dim, arr) in conn_vars.items():
         data_vars[var] = (("time", dim), arr, {"units": units_of[var]})
 
     ds = xr.Dataset(data_vars, coords=coords)
     ds.attrs.update(netcdf_attrs(attrs or {}))
     return ds
+
+
+#: Units of the numeric input attributes (:func:`describe_inputs`).
+_ATTR_UNITS = {"wave_height": "m", "wave_period": "s", "wave_Hs": "m", "wave_Tp": "s",
+               "wave_direction": "rad", "wave_ramp_time": "s", "water_depth": "m",
+               "radiation_fit_tolerance": "1"}
+
+
+def wave_attrs(wave: Any, parameters: Mapping[str, float] | None = None) -> dict[str, Any]:
+    """The wave of a run as results attributes (SI units, rad).
+
+    Parameters
+    ----------
+    wave
+        The system's wave (``floatsys.waves``), or ``None``.
+    parameters
+        Parameter values of the run (``wave.amplitude``, ``wave.period``, ``wave.Hs``,
+        ``wave.Tp``, ``wave.direction`` override the wave's own values).
+
+    Returns
+    -------
+    dict
+        ``wave_type`` (regular | irregular | none | the class name), ``wave_height`` (H = 2 a,
+        m), ``wave_period`` (s), ``wave_Hs`` (m), ``wave_Tp`` (s), ``wave_spectrum``,
+        ``wave_gamma``, ``wave_seed``, ``wave_n_components``, ``wave_direction`` (rad,
+        direction of travel), ``wave_ramp_time`` (s), ``water_depth`` (m, inf: deep) as
+        they apply, and ``wave`` (one line for people and plot titles).
+    """
+    from floatsys.waves import IrregularWave, NoWave, RegularWave
+
+    p = dict(parameters or {})
+    if wave is None or isinstance(wave, NoWave):
+        return {"wave_type": "none", "wave": "still water"}
+    out: dict[str, Any] = {}
+    direction = float(p.get("wave.direction", getattr(wave, "direction", 0.0) or 0.0))
+    ramp = float(getattr(wave, "ramp_time", 0.0) or 0.0)
+    if isinstance(wave, RegularWave):
+        height = 2.0 * float(p.get("wave.amplitude", wave.amplitude))
+        period = float(p.get("wave.period", wave.period))
+        out.update(wave_type="regular", wave_height=height, wave_period=period)
+        text = f"regular wave H = {height:g} m, T = {period:g} s"
+    elif isinstance(wave, IrregularWave):
+        hs = float(p.get("wave.Hs", wave.Hs if wave.Hs is not None else math.nan))
+        tp = float(p.get("wave.Tp", wave.Tp if wave.Tp is not None else math.nan))
+        spectrum = wave.spectrum if isinstance(wave.spectrum, str) else "user"
+        out.update(wave_type="irregular", wave_Hs=hs, wave_Tp=tp, wave_spectrum=spectrum,
+                   wave_seed=int(wave.seed), wave_n_components=int(wave.n_components))
+        if spectrum == "jonswap":
+            out["wave_gamma"] = float(wave.gamma)
+        text = f"irregular sea ({spectrum}) Hs = {hs:g} m, Tp = {tp:g} s, seed {wave.seed}"
+    else:
+        out["wave_type"] = type(wave).__name__
+        text = type(wave).__name__
+    out.update(wave_direction=direction, wave_ramp_time=ramp,
+               water_depth=float(getattr(wave, "water_depth", math.inf)))
+    out["wave"] = (f"{text}, towards {math.degrees(direction):g} deg"
+                   + (f", ramp {ramp:g} s" if ramp > 0 else ""))
+    return out
+
+
+def describe_inputs(ds: xr.Dataset, system: Any, parameters: Mapping[str, float],
+                    units: Mapping[str, str] | None = None) -> xr.Dataset:
+    """Add what a run was made of to its results Dataset (in place; returned).
+
+    Adds the wave (:func:`wave_attrs`), ``hydro_source``, the radiation fit's size
+    (``radiation_fit_states``, ``radiation_fit_orders`` per DOF pair, ``radiation_fit_tolerance``)
+    for the state-space path, every model parameter's value (variable ``parameter_value`` with
+    coordinate ``parameter_unit``: tether and PTO coefficients, wave and wind parameters), the
+    bodies' reference positions (variable ``x0``, m: ``position`` is the displacement from it)
+    the tethers' and PTOs' geometry (``connection_<name>`` attributes) and
+    ``attribute_units`` (the unit of each numeric attribute above).
+
+    Parameters
+    ----------
+    ds
+        Results of :func:`build_results`.
+    system
+        The simulated :class:`floatsys.System`.
+    parameters
+        Parameter values of the run, ``name -> value`` (SI units of the model's parameters).
+    units
+        Unit of each parameter, ``name -> unit string``.
+    """
+    attrs: dict[str, Any] = wave_attrs(getattr(system, "wave", None), parameters)
+    hydro = getattr(system, "hydro", None)
+    if hydro is not None:
+        attrs["hydro_source"] = str(hydro.attrs.get("source", ""))
+    fit = getattr(system, "fitted_radiation", None)
+    if fit is not None and ds.attrs.get("radiation") == "state_space":
+        attrs["radiation_fit_states"] = int(fit.n_states)
+        report = getattr(fit, "report", None)
+        if report is not None and "order" in report:
+            dofs = [str(d) for d in report["influenced_dof"].values]
+            order = report["order"].values
+            attrs["radiation_fit_orders"] = "; ".join(
+                f"{a}/{b}: {int(order[i, j])}" for i, a in enumerate(dofs)
+                for j, b in enumerate(dofs) if j >= i and order[i, j] > 0)
+            if "tolerance" in report.attrs:
+                attrs["radiation_fit_tolerance"] = float(report.attrs["tolerance"])
+    for conn in [*getattr(system, "tethers", ()), *getattr(system, "ptos", ())]:
+        attrs[f"connection_{conn.name}"] = _connection_text(conn)
+    present = [k for k in _ATTR_UNITS if k in attrs]
+    attrs["attribute_units"] = ", ".join(f"{k}: {_ATTR_UNITS[k]}" for k in present)
+    ds.attrs.update(netcdf_attrs(attrs))
+
+    names = list(parameters)
+    if names:
+        units = dict(units or {})
+        # coordinates, not data variables: data_vars stay the outputs that were asked for
+        ds.coords["parameter_value"] = (("parameter",), np.array([float(parameters[n]) for n in names]),
+                                 {"long_name": "value of each model parameter in this run",
+                                  "units_by_parameter": "parameter_unit"})
+        ds.coords["parameter"] = ("parameter", names)
+        ds.coords["parameter_unit"] = ("parameter", [units.get(n, "") for n in names])
+    bodies = [str(b) for b in ds["body"].values] if "body" in ds.coords else []
+    if bodies:
+        ref = np.array([np.asarray(system.body(b).x0, dtype=float)[:3] for b in bodies])
+        ds.coords["x0"] = (("body", "axis"), ref,
+                    {"units": "m", "long_name": "reference position of each body's reference "
+                     "point (global axes); position is the displacement from it"})
+        ds.coords["axis"] = ("axis", ["x", "y", "z"])
+    return ds
+
+
+def _connection_text(conn: Any) -> str:
+    """One line of a tether's or PTO's geometry and law (the coefficients are parameters)."""
+    if conn.kind == "tether":
+        b = conn.body_b or "ground"
+        law = "tabulated" if conn.stiffness is None else "linear spring-damper"
+        return (f"{law} from {conn.body_a} {tuple(float(v) for v in conn.point_a)} to {b} "
+                f"{tuple(float(v) for v in conn.point_b)} (body frames, m), "
+                f"{'slack in compression' if conn.slack else 'no slack'}, natural length "
+                + ("from the reference positions" if conn.natural_length is None
+                   else f"{float(conn.natural_length):g} m"))
+    b = f"{conn.body_b}.{conn.dof_b or conn.dof_a}" if conn.body_b else "ground"
+    return f"linear PTO between {conn.body_a}.{conn.dof_a} and {b}"
 
 
 def netcdf_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:

@@ -38,7 +38,7 @@ import numpy as np
 import xarray as xr
 
 from floatsys.errors import FloatsysError, ModelError
-from floatsys.results import build_results, classify_output
+from floatsys.results import build_results, classify_output, describe_inputs
 from floatsys.solvers import Problem
 
 SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "native")
@@ -480,8 +480,15 @@ def simulate(
     if opts:
         attrs["solver_options"] = repr(opts)
     attrs["stats"] = dict(problem.stats)
-    return build_results(t, names, [model.outputs[i].unit for i in rows], evaluator.values,
-                         attrs)
+    ds = build_results(t, names, [model.outputs[i].unit for i in rows], evaluator.values, attrs)
+    return _describe(ds, system, model, problem.p)
+
+
+def _describe(ds: xr.Dataset, system: Any, model: Any, p: np.ndarray) -> xr.Dataset:
+    """The run's inputs (wave, parameters, x0, hydro source, fit size) into its results."""
+    return describe_inputs(ds, system, {s.name: float(v) for s, v in zip(model.parameters, p,
+                                                                          strict=True)},
+                           {s.name: s.unit for s in model.parameters})
 
 
 #: Compiled cores by system (built once per system, see ``solver="native"``).
@@ -556,7 +563,8 @@ def _simulate_native(system: Any, t: np.ndarray, *, radiation: str, x0: Any, par
     }
     if opts:
         attrs["solver_options"] = repr(opts)
-    return build_results(t, names, [model.outputs[i].unit for i in rows], y, attrs)
+    return _describe(build_results(t, names, [model.outputs[i].unit for i in rows], y, attrs),
+                     system, model, p)
 
 
 def _wave_components(system: Any) -> int:

@@ -761,6 +761,13 @@ class System:
         self._fit_cache = _Radiation(fit, fit.A, fit.B, fit.C)
         return self._fit_cache
 
+    @property
+    def fitted_radiation(self) -> Any:
+        """The radiation state space the state-space model uses (a
+        :class:`~floatsys.hydro.statespace.RadiationFit`), or ``None`` before that model is
+        built or when no DOF has radiation memory."""
+        return None if self._fit_cache is None else self._fit_cache.fit
+
     # ------------------------------------------------------------------ model
     def model(self, radiation: str = "state_space", *,
               wave_table: float | None = None) -> OdeModel:
