@@ -334,9 +334,10 @@ def describe_inputs(ds: xr.Dataset, system: Any, parameters: Mapping[str, float]
     if names:
         units = dict(units or {})
         # coordinates, not data variables: data_vars stay the outputs that were asked for
-        ds.coords["parameter_value"] = (("parameter",), np.array([float(parameters[n]) for n in names]),
-                                 {"long_name": "value of each model parameter in this run",
-                                  "units_by_parameter": "parameter_unit"})
+        values = np.array([float(parameters[n]) for n in names])
+        ds.coords["parameter_value"] = (("parameter",), values,
+                                        {"long_name": "value of each model parameter in this run",
+                                         "units_by_parameter": "parameter_unit"})
         ds.coords["parameter"] = ("parameter", names)
         ds.coords["parameter_unit"] = ("parameter", [units.get(n, "") for n in names])
     bodies = [str(b) for b in ds["body"].values] if "body" in ds.coords else []

@@ -61,9 +61,9 @@ def test_reference_positions_and_run_parameters(two_body):
     # the value the run used (an override), not the model default
     assert float(ds["parameter_value"].sel(parameter="tether.damping")) == 2e4
     assert str(ds["parameter_unit"].sel(parameter="tether.damping").values) == "N s/m"
-    k = [s for s in system.model().parameters if s.name == "tether.stiffness"][0]
+    model = system.model()
     assert float(ds["parameter_value"].sel(parameter="tether.stiffness")) == pytest.approx(
-        float(system.model().p0[system.model().index("parameter", k.name)]))
+        float(model.p0[model.index("parameter", "tether.stiffness")]))
 
 
 def test_irregular_wave_and_pto_are_recorded():
