@@ -463,6 +463,9 @@ def _new_figure(nrows: int, width: float = 9.0, row_height: float = 2.4) -> Any:
 def plot_motions(ds: xr.Dataset, path: str | os.PathLike[str] | None = None) -> Any:
     """Plot the position of every body in each moving DOF (and eta with heave).
 
+    Positions are displacements from each body's reference position ``x0`` (given in the
+    legend); the title names the model, the solver and the wave.
+
     Parameters
     ----------
     ds
@@ -480,17 +483,31 @@ def plot_motions(ds: xr.Dataset, path: str | os.PathLike[str] | None = None) -> 
     t = ds["time"].values
     for ax, dof in zip(axes, dofs, strict=True):
         for body in ds["body"].values:
-            ax.plot(t, ds["position"].sel(body=body, dof=dof).values, label=str(body))
+            ax.plot(t, ds["position"].sel(body=body, dof=dof).values,
+                    label=_body_label(ds, str(body)))
         if dof == "heave" and "eta" in ds:
-            ax.plot(t, ds["eta"].values, "k:", lw=0.8, label="eta")
+            ax.plot(t, ds["eta"].values, "k:", lw=0.8, label="eta (wave at the origin)")
         ax.set_ylabel(f"{dof} ({DOF_POSITION_UNITS[dof]})")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize="small")
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"{ds.attrs.get('model', '')} motions ({ds.attrs.get('solver', '')})".strip())
+    run = ", ".join(str(ds.attrs[k]) for k in ("solver", "radiation") if k in ds.attrs)
+    title = f"{ds.attrs.get('model', '')} motions" + (f" ({run})" if run else "")
+    if "wave" in ds.attrs:
+        title += f"\n{ds.attrs['wave']}"
+    fig.suptitle(title.strip())
+    fig.supylabel("displacement of each body from its reference position x0", fontsize="small")
     if path is not None:
         fig.savefig(path, dpi=110)
     return fig
+
+
+def _body_label(ds: xr.Dataset, body: str) -> str:
+    """Legend entry of a body: its name and, when recorded, its reference position x0."""
+    if "x0" not in ds.coords:
+        return body
+    x0 = ds["x0"].sel(body=body).values
+    return f"{body} (x0 = ({', '.join(f'{v:g}' for v in x0)}) m)"
 
 
 def plot_forces(ds: xr.Dataset, body: str, path: str | os.PathLike[str] | None = None) -> Any:

@@ -61,6 +61,14 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pair_units(dof_label: str) -> tuple[str, str, str]:
+    """Units of K(t), B(w) and A(w) of a diagonal pair (``"buoy.heave"``): translation or
+    rotation."""
+    if dof_label.rpartition(".")[2] in ("surge", "sway", "heave"):
+        return "N/m", "N s/m", "kg"
+    return "N m", "N m s", "kg m^2"
+
+
 def plot_fit(hydro: Any, fit: Any, path: str | Path) -> Path:
     """Plot data vs fit of K(t), B(w), A(w) - A_inf for the fitted diagonal pairs."""
     import matplotlib
@@ -87,14 +95,19 @@ def plot_fit(hydro: Any, fit: Any, path: str | Path) -> Path:
         ax[0].plot(t, k_fit[:, r, r], "r--", label=f"fit (order {order})")
         ax[1].plot(w, b[:, r, r], "k", w, h_fit[:, r, r].real, "r--")
         ax[2].plot(w, a[:, r, r], "k", w, h_fit[:, r, r].imag / w, "r--")
-        ax[0].set_ylabel(d)
+        k_unit, b_unit, a_unit = _pair_units(d)
+        ax[0].set_ylabel(f"{d}\nK ({k_unit})")
+        ax[1].set_ylabel(f"B ({b_unit})")
+        ax[2].set_ylabel(f"A - A_inf ({a_unit})")
         ax[0].legend(fontsize=7)
-    axes[0][0].set_title("K(t)")
-    axes[0][1].set_title("B(w)")
-    axes[0][2].set_title("A(w) - A_inf")
+        for a_ in ax:
+            a_.grid(True, alpha=0.3)
+    axes[0][0].set_title("radiation impulse response K(t)")
+    axes[0][1].set_title("radiation damping B(w)")
+    axes[0][2].set_title("added mass A(w) - A_inf")
     axes[-1][0].set_xlabel("t (s)")
-    axes[-1][1].set_xlabel("w (rad/s)")
-    axes[-1][2].set_xlabel("w (rad/s)")
+    axes[-1][1].set_xlabel("omega (rad/s)")
+    axes[-1][2].set_xlabel("omega (rad/s)")
     fig.tight_layout()
     out = Path(path)
     fig.savefig(out, dpi=110)
