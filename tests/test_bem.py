@@ -210,6 +210,21 @@ def test_cli_bem_coarse(tmp_path, capsys):
         assert (tmp_path / name).is_file()
 
 
+def test_cli_bem_never_overwrites_without_force(tmp_path, capsys):
+    from floatsys.commands.bem import DEFAULT_OUT
+
+    # the default is a new folder, not the tracked data the models read
+    assert DEFAULT_OUT.resolve() != (REPO / "wamit_results" / "buoy").resolve()
+    (tmp_path / "buoy.1").write_text("keep me\n")
+    rc = main(["bem", "--coarse", "--out", str(tmp_path)])
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "would overwrite buoy.1" in err and "--force" in err
+    assert (tmp_path / "buoy.1").read_text() == "keep me\n"
+    rc = main(["bem", "--coarse", "--out", str(tmp_path / "new" / "dir"), "--force"])
+    assert rc == 0 and (tmp_path / "new" / "dir" / "buoy.nc").is_file()
+
+
 def test_committed_buoy_results_read_back():
     nc = REPO / "wamit_results" / "buoy" / "buoy.nc"
     if not nc.is_file():

@@ -1,4 +1,9 @@
-"""``floatsys bem``: regenerate ``wamit_results/buoy`` with Capytaine (the example buoy)."""
+"""``floatsys bem``: the example buoy's hydrodynamics with Capytaine.
+
+Writes into ``bem_results/buoy/`` by default (a new folder: the tracked data the models use,
+``wamit_results/buoy/``, is only rewritten with ``--out wamit_results/buoy --force``); an
+existing output file is never overwritten without ``--force``.
+"""
 
 from __future__ import annotations
 
@@ -10,8 +15,11 @@ import shlex
 import sys
 from pathlib import Path
 
-#: Output of ``floatsys bem`` without ``--out``.
-DEFAULT_OUT = Path("wamit_results") / "buoy"
+#: Output of ``floatsys bem`` without ``--out`` (not the tracked ``wamit_results/buoy``).
+DEFAULT_OUT = Path("bem_results") / "buoy"
+#: Files a run writes into ``--out``.
+OUTPUT_FILES = ("buoy.nc", "buoy.1", "buoy.3", "buoy.3fk", "buoy.3sc", "buoy.hst",
+                "buoy.provenance.json")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -25,7 +33,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                     "buoy.provenance.json.",
     )
     p.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                   help=f"output directory (default {DEFAULT_OUT})")
+                   help=f"output directory, created if needed (default {DEFAULT_OUT}; the "
+                   "models' data are wamit_results/buoy)")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite existing output files (e.g. --out wamit_results/buoy "
+                   "--force to regenerate the tracked data)")
     p.add_argument("--resolution", type=int, default=96,
                    help="hull panels around the circumference (default 96)")
     p.add_argument("--omega-min", type=float, default=0.02, help="lowest frequency, rad/s")
@@ -42,6 +54,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     """Run the BEM, write the files, print what was written."""
+    check_out(args.out, args.force)
     import capytaine
 
     from floatsys.bem import omega_grid, run_buoy_bem, write_buoy_results
@@ -52,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         resolution = args.resolution
         omegas = omega_grid(args.omega_min, args.omega_max, args.n_omega)
+    Path(args.out).mkdir(parents=True, exist_ok=True)
     ds = run_buoy_bem(omegas, resolution=resolution, rho=args.rho, g=args.g, n_jobs=args.n_jobs)
     files = write_buoy_results(ds, args.out)
     provenance = {
@@ -84,3 +98,22 @@ def run(args: argparse.Namespace) -> int:
     for f in [*files, prov]:
         print(f"wrote {f} ({f.stat().st_size / 1024:.0f} kB)")
     return 0
+
+
+def check_out(out: Path, force: bool) -> None:
+    """Refuse, before any work, to overwrite output files without ``--force``.
+
+    Raises
+    ------
+    floatsys.errors.HydroFileError
+        ``out`` is a file, or holds files a run writes and ``force`` is False.
+    """
+    from floatsys.errors import HydroFileError
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise HydroFileError("--out: exists and is not a directory", file=out)
+    present = [n for n in OUTPUT_FILES if (out / n).exists()]
+    if present and not force:
+        raise HydroFileError(f"--out: would overwrite {', '.join(present)}; pass --force to "
+                             "replace them, or choose another --out", file=out)
