@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from importlib.util import find_spec
 
 import numpy as np
 import pytest
@@ -20,6 +21,11 @@ from floatsys.hydro.data import make_hydro
 from floatsys.io import read_hydro
 from floatsys.io.capytaine import read_capytaine_nc
 from floatsys.io.wamit_writer import write_wamit_numeric
+
+#: The Capytaine runs need the ``bem`` extra (not in ``test``: Capytaine 3.0 pins pandas < 3).
+needs_capytaine = pytest.mark.skipif(
+    find_spec("capytaine") is None,
+    reason="capytaine not installed: pip install -e '.[bem]' (Capytaine 3.0 requires pandas < 3)")
 
 RHO, G = 1025.0, 9.81
 H = "buoy.heave"
@@ -54,6 +60,7 @@ def test_omega_grid_dense_below_6():
         omega_grid(1.0, 0.5, 10)
 
 
+@needs_capytaine
 def test_coarse_run_reads_back(coarse):
     ds, files, out = coarse
     assert [f.name for f in files] == ["buoy.nc", "buoy.1", "buoy.3", "buoy.3fk", "buoy.3sc",
@@ -87,6 +94,7 @@ def test_coarse_run_reads_back(coarse):
     assert "replaced by (X + X^T)/2" in ds.attrs["radiation_damping_symmetrised"]
 
 
+@needs_capytaine
 def test_capytaine_heave_damping_near_resonance_is_physical(coarse):
     _, _, out = coarse
     h = read_capytaine_nc(out / "buoy.nc")
@@ -201,6 +209,7 @@ def test_round_trip_of_real_data_bemio_sphere(tmp_path):
                                rtol=1e-6, atol=1e-6 * np.abs(src["excitation_force"].values).max())
 
 
+@needs_capytaine
 def test_cli_bem_coarse(tmp_path, capsys):
     rc = main(["bem", "--coarse", "--out", str(tmp_path)])
     assert rc == 0
@@ -210,6 +219,7 @@ def test_cli_bem_coarse(tmp_path, capsys):
         assert (tmp_path / name).is_file()
 
 
+@needs_capytaine
 def test_cli_bem_never_overwrites_without_force(tmp_path, capsys):
     from floatsys.commands.bem import DEFAULT_OUT
 

@@ -55,7 +55,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 def run(args: argparse.Namespace) -> int:
     """Run the BEM, write the files, print what was written."""
     check_out(args.out, args.force)
-    import capytaine
+    try:
+        import capytaine
+    except ImportError as exc:
+        from floatsys.errors import FloatsysError
+
+        raise FloatsysError("floatsys bem needs Capytaine: pip install 'floatsys[bem]' "
+                            f"(from a clone: pip install -e '.[bem]'); {exc}") from exc
 
     from floatsys.bem import omega_grid, run_buoy_bem, write_buoy_results
 
