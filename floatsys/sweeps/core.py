@@ -404,9 +404,11 @@ def sweep(
                          "a builder(seed=...) to sweep seeds")
 
     shown: set[tuple[str, str]] = set()  # warnings shown once: main process and workers
-    with reporting.capture() as caught:
-        probe = worker.get_system(source, seed_list[0])
-    reporting.replay(caught, shown)
+    try:
+        with reporting.capture() as caught:
+            probe = worker.get_system(source, seed_list[0])
+    finally:  # shown even when the build fails: they may say why
+        reporting.replay(caught, shown)
     model = probe.model("state_space" if radiation == "state_space" else "external")
     from floatsys.waves import IrregularWave
 
@@ -440,9 +442,11 @@ def sweep(
         metrics=None if metrics == "default" else metrics,
         solver_options=tuple(sorted((solver_options or {}).items())))
 
-    with reporting.capture() as caught:
-        _dry_run(probe, model, settings)
-    reporting.replay(caught, shown)
+    try:
+        with reporting.capture() as caught:
+            _dry_run(probe, model, settings)
+    finally:
+        reporting.replay(caught, shown)
 
     out_path = None if out is None else Path(out)
     manifest = {
