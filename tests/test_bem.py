@@ -23,9 +23,14 @@ from floatsys.io.capytaine import read_capytaine_nc
 from floatsys.io.wamit_writer import write_wamit_numeric
 
 #: The Capytaine runs need the ``bem`` extra (not in ``test``: Capytaine 3.0 pins pandas < 3).
-needs_capytaine = pytest.mark.skipif(
+_no_capytaine = pytest.mark.skipif(
     find_spec("capytaine") is None,
     reason="capytaine not installed: pip install -e '.[bem]' (Capytaine 3.0 requires pandas < 3)")
+
+
+def needs_capytaine(fn):
+    """A Capytaine run: skipped without the bem extra, and not in the fast tier."""
+    return pytest.mark.slow(_no_capytaine(fn))
 
 RHO, G = 1025.0, 9.81
 H = "buoy.heave"

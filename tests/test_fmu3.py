@@ -13,6 +13,8 @@ from fmu_support import reference
 from floatsys.fmu.export import export_fmu
 from floatsys.fmu.validate import fmpy_problems, fmutool_available, fmutool_problems
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 TF, DT = 40.0, 0.1
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from fmpy import read_model_description
 
 from floatsys.cli import main
@@ -25,6 +26,7 @@ def _model_file(tmp_path: Path) -> Path:
     return f
 
 
+@pytest.mark.slow
 def test_cli_exports_and_validates(tmp_path, capsys):
     out = tmp_path / "cli.fmu"
     code = main(["fmu", str(_model_file(tmp_path)), "--out", str(out), "--fmi", "3",

@@ -17,6 +17,8 @@ from floatsys.fmu.validate import validate
 sys.path.insert(0, str(REPO / "examples" / "cosim"))
 import cosim
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 TF = 40.0
 GAIN = 1.0e4  # N s/m
 STEPS = (0.2, 0.1, 0.05)

@@ -13,6 +13,8 @@ from floatsys.errors import FMUError
 from floatsys.fmu.export import FMUOptionError, export_fmu
 from floatsys.fmu.validate import fmpy_problems, fmutool_available, fmutool_problems
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 TF, DT = 60.0, 0.1
 
 

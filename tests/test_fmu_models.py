@@ -16,6 +16,8 @@ from floatsys.fmu.export import export_fmu
 from floatsys.models_loader import load_model
 from floatsys.simulation import simulate
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 TF, DT = 40.0, 0.1
 #: simulate (CVODES) tolerance of the reference runs: tight enough to be the truth at 1e-5
 REF_TOL = 1e-12

@@ -12,6 +12,8 @@ from floatsys.errors import SimulationError
 from floatsys.fmu.export import FMUOptionError
 from floatsys.fmu.native import NativeModel
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 
 @pytest.fixture(scope="module")
 def native(tmp_path_factory):

@@ -12,6 +12,8 @@ from fmu_support import Logged
 
 from floatsys.fmu.export import export_fmu
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 DT = 0.1
 OUT = ("Buoy.heave", "Buoy.heave_velocity", "tether.tension")
 

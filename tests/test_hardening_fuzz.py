@@ -125,6 +125,7 @@ def _fresh(work: Path, name: str) -> Path:
     return d / name
 
 
+@pytest.mark.slow
 @FUZZ
 @given(edits=st.lists(EDIT, min_size=1, max_size=4))
 def test_fuzzed_wamit_out(work, out_lines, edits):
@@ -188,6 +189,7 @@ def capytaine_ds():
        value=st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                        st.sampled_from([0.0, -1.0, 1e300]),
                        st.text(max_size=6)))
+@pytest.mark.slow
 def test_fuzzed_capytaine_values(work, capytaine_ds, var, pos, value):
     ds = capytaine_ds.copy(deep=True)
     arr = ds[var].values.copy()

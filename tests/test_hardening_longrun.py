@@ -25,6 +25,8 @@ import xarray as xr
 
 from floatsys.results import save_results
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 REPO = Path(__file__).resolve().parents[1]
 THREE_HOURS = 10_800.0
 

@@ -76,6 +76,7 @@ def test_rm3_froude_krylov_plus_scattering_is_total(rm3_numeric):
     assert np.all(np.abs(tot - parts) <= 1e-6 * (np.abs(tot) + scale))
 
 
+@pytest.mark.slow
 def test_any_file_of_the_set_or_the_stem(rm3_numeric):
     base = shared_file(RM3_NUMERIC).with_suffix("")
     for path in (base, base.with_suffix(".3"), base.with_suffix(".hst"),

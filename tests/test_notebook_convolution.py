@@ -14,6 +14,8 @@ import pytest
 
 from tests.conftest import OES_SPHERE_OUT, SHARED_DATA, shared_file
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "convolution_vs_state_space.ipynb"
 
 

@@ -13,6 +13,8 @@ from pathlib import Path
 import pytest
 from conftest import OES_SPHERE_OUT, SHARED_DATA, shared_file
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "fmu_cosimulation.ipynb"
 
 

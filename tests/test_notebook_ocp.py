@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "optimal_tether_damping.ipynb"
 
 

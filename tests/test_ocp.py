@@ -227,6 +227,7 @@ def _resimulate(sysd: HeaveDouble, res, b_of_t) -> np.ndarray:
     return sol.y
 
 
+@pytest.mark.slow
 def test_startup_window_resimulates_to_the_ocp_states() -> None:
     sysd = HeaveDouble()
     problem = OptimalDamping(sysd, kind="time_varying", bounds=(200.0, 4000.0),

@@ -211,6 +211,7 @@ def test_optimal_damping_equals_the_oes_task10_pto_damping(sphere, omega, b_refe
     assert res.attrs["optimal_damping"] == pytest.approx(b_reference, rel=5e-3)
 
 
+@pytest.mark.slow
 def test_constant_damping_in_irregular_waves_is_the_simulated_optimum(sphere) -> None:
     """Irregular sea (PM, Hs 2 m, Tp 8 s, seeded): start-up from rest, window after the ramp.
     The OCP's mean power equals floatsys.simulate's at b_opt, and beats b_opt x 0.7 and x 1.4."""

@@ -246,6 +246,7 @@ def test_oes_sphere_fit_reproduces_a_and_b():
     assert fit.is_passive
 
 
+@pytest.mark.slow
 def test_rm3_coupling_pairs_are_fitted():
     path = shared_file(RM3_NUMERIC)
     with warnings.catch_warnings():
@@ -343,6 +344,7 @@ def _zero_dc_case(case: str):
     return hydro, dofs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["surge", "heave", "pitch", "buoy", "rm3"])
 def test_passivity_correction_keeps_zero_damping_at_zero_frequency(case):
     """Regression: after the passivity correction Re H(0) = B(0) = int K dt was up to 1 % of

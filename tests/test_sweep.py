@@ -138,6 +138,7 @@ def test_metrics_match_a_direct_simulation_and_damper_physics(tiny_model, serial
     assert p[0] != p[1]
 
 
+@pytest.mark.slow
 def test_cluster_equals_serial_and_builds_once_per_worker_and_seed(tiny_model, client,
                                                                    serial_result):
     ds = floatsys.sweep(tiny_model, GRID, seeds=2, tf=TF, dt=DT, transient=TRANSIENT,
@@ -155,6 +156,7 @@ def test_cluster_equals_serial_and_builds_once_per_worker_and_seed(tiny_model, c
         assert len(per_worker) <= 2 < n_tasks / 2
 
 
+@pytest.mark.slow
 def test_default_local_cluster_and_a_ready_system(tiny_model, client):
     from floatsys.models_loader import load_model
 
@@ -181,6 +183,7 @@ def _slow_metric(ds):
     return {"eta_max": float(ds["eta"].max())}
 
 
+@pytest.mark.slow
 def test_worker_killed_mid_sweep_loses_nothing(tiny_model, cluster, tmp_path, serial_result):
     out = tmp_path / "killed.nc"
     parts = out.with_name(out.name + ".parts")
@@ -236,6 +239,7 @@ def _interrupting_metric(ds):
     return {"eta_max": float(ds["eta"].max())}
 
 
+@pytest.mark.slow
 def test_resume_after_interruption_runs_only_the_missing_tasks(tiny_model, tmp_path):
     out = tmp_path / "s.nc"
     kw = dict(seeds=2, tf=TF, dt=DT, transient=TRANSIENT, scheduler="serial", out=out,

@@ -40,6 +40,8 @@ import pytest
 from floatsys.frequency_domain import FrequencyDomainModel, harmonic_fit
 from tests.conftest import OES_SPHERE_OUT, shared_file
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 MASS = 261.8e3  # kg, OES Task 10
 AMPLITUDE = 1.0  # m
 N_PERIODS = 30

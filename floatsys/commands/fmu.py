@@ -35,11 +35,6 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
-    """The model options given (``--solver`` is the FMU's own), as ``build`` keyword arguments."""
-    return model_build_kwargs(build, args, owner="fmu")
-
-
 def run(args: argparse.Namespace) -> int:
     """Build the model, export the FMU, validate it; returns the exit code."""
     from floatsys.fmu.export import export_fmu
@@ -47,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.models_loader import load_model
 
     module = load_model(args.model)
-    system = module.build(**_build_kwargs(module.build, args))
+    system = module.build(**model_build_kwargs(module.build, args, owner="fmu"))
     t0 = time.perf_counter()
     path = export_fmu(system, args.out, fmi_version=f"{args.fmi}.0", solver=args.solver,
                       rtol=args.rtol, atol=args.atol, rk4_step=args.rk4_step,

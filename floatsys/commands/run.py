@@ -35,11 +35,6 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _build_kwargs(build: Any, args: argparse.Namespace) -> dict[str, Any]:
-    """The CLI options given, as ``build`` keyword arguments (rejecting ones it lacks)."""
-    return model_build_kwargs(build, args, owner="run", run_options=True)
-
-
 def summary(ds: Any, wall: float) -> str:
     """Short text summary: max |heave| per body, tether tensions, PTO power, wall time."""
     lines = [f"{ds.attrs.get('model', 'model')}: {ds.attrs.get('solver')} "
@@ -77,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
             raise ModelError(f"{flag} {target}: {Path(target).parent} is not a directory",
                              owner="run", field=flag.lstrip("-"))
     module = load_model(args.model)
-    system = module.build(**_build_kwargs(module.build, args))
+    system = module.build(**model_build_kwargs(module.build, args, owner="run", run_options=True))
     run_defaults = getattr(module, "RUN_DEFAULTS", {})
     settings = {**run_defaults, **run_settings(system, tf=args.tf, dt=args.dt,
                                                solver=args.solver, radiation=args.radiation)}

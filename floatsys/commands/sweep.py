@@ -87,11 +87,19 @@ def run(args: argparse.Namespace) -> int:
             raise SweepError(f"--{flag}: the model sets no default {flag}; pass --{flag}")
     solver = args.solver if args.solver is not None else defaults.get("solver")
     radiation = args.radiation or defaults.get("radiation") or "state_space"
-    ds = sweep(args.model, grid, seeds=args.seeds, tf=tf, dt=dt, solver=args.solver,
-               radiation=radiation, scheduler=args.scheduler, out=args.out, resume=args.resume,
-               progress=not args.no_progress, transient=args.transient,
-               model_overrides=overrides,
-               solver_options=options.solver_options(args, solver))
+    try:
+        ds = sweep(args.model, grid, seeds=args.seeds, tf=tf, dt=dt, solver=args.solver,
+                   radiation=radiation, scheduler=args.scheduler, out=args.out,
+                   resume=args.resume, progress=not args.no_progress,
+                   transient=args.transient, model_overrides=overrides,
+                   solver_options=options.solver_options(args, solver))
+    except SweepError as exc:
+        # the library names its keywords; on the command line the fix is a flag
+        text = str(exc).replace("pass transient= or a longer tf", "pass --transient or a "
+                                "longer --tf")
+        if text == str(exc):
+            raise
+        raise SweepError(text) from exc
     print(summary(ds))
     if args.out is not None:
         print(f"  results: {args.out}")
