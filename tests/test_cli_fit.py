@@ -12,6 +12,7 @@ from floatsys.cli import main
 from floatsys.io.openfast_ss import read_ss
 
 
+@pytest.mark.slow
 def test_fit_prints_the_report_and_writes_plot_and_ss(tmp_path, capsys):
     path = shared_file(OES_SPHERE_OUT)
     png = tmp_path / "fit.png"

@@ -306,6 +306,7 @@ _json = st.recursive(st.none() | st.booleans() | st.integers(-3, 3) | st.floats(
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.one_of(_json, st.dictionaries(st.sampled_from(list(GOOD)), _json).map(
     lambda d: {**GOOD, **d})))
+@pytest.mark.slow
 def test_any_json_is_accepted_or_named_and_assembles(rec):
     problem = store.record_problem(rec, "a.json", TASKS, SCHEMA)
     if problem is None:  # whatever passes, assemble takes without an exception

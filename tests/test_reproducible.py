@@ -20,7 +20,7 @@ from threadpoolctl import threadpool_info, threadpool_limits
 import floatsys
 from floatsys.hydro.prony import fit_radiation
 
-DOFS = ["body1.surge", "body1.heave", "body1.pitch"]
+DOFS = ["buoy.surge", "buoy.heave", "buoy.pitch"]  # buoy.1 names its body after the stem
 
 
 def _blas() -> bool:
@@ -51,6 +51,7 @@ def test_radiation_fit_is_bitwise_the_same_with_one_or_two_blas_threads(hydro):
         assert all(i["num_threads"] == 2 for i in threadpool_info() if i["user_api"] == "blas")
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_two_body_task_on_a_dask_worker_equals_the_serial_one():
     distributed = pytest.importorskip("distributed")
@@ -84,6 +85,7 @@ def test_wave_tables_are_bitwise_the_same_with_one_or_two_blas_threads():
     assert np.array_equal(tables[0], tables[1])
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_an_irregular_sea_sweep_is_the_same_in_any_process():
     from floatsys.sweeps import worker

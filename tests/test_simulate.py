@@ -240,6 +240,7 @@ def test_rk4_substeps_equal_a_finer_grid(sphere):
 
 @pytest.mark.skipif(not any(__import__("shutil").which(c) for c in ("cc", "gcc", "clang")),
                     reason="no C compiler for the native core")
+@pytest.mark.slow
 def test_native_core_equals_rk4(sphere):
     """solver='native' (the FMU's compiled RK4) gives the CasADi rk4 numbers, with parameters
     and held inputs."""
