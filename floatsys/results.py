@@ -210,7 +210,7 @@ def build_results(
             kind = var
             long_name = {
                 "position": "displacement of the body reference point from its reference "
-                            "position x0 (variable x0), and rotation about it",
+                            "position x0 (coordinate x0), and rotation about it",
                 "velocity": "body velocity (time derivative of position)",
                 "acceleration": "body acceleration",
             }[var]
