@@ -105,3 +105,34 @@ def test_units_are_unit_strings_pint_reads(two_body):
     assert ureg.Unit(acc["surge"]).dimensionality == (ureg.m / ureg.s**2).dimensionality
     force = dict(zip(ds["dof"].values, ds["force_unit"].values, strict=True))
     assert ureg.Unit(force["yaw"]).dimensionality == (ureg.N * ureg.m).dimensionality
+
+
+def test_motions_plot_names_the_wave_and_the_reference_positions(two_body):
+    from floatsys.results import plot_motions
+
+    _, ds = two_body
+    fig = plot_motions(ds)
+    assert "regular wave H = 2 m, T = 8 s" in fig._suptitle.get_text()
+    assert "reference position x0" in fig._supylabel.get_text()
+    labels = {t.get_text() for t in fig.axes[0].get_legend().get_texts()}
+    assert "plate (x0 = (0, 0, -20) m)" in labels
+
+
+def test_power_matrix_says_how_the_third_axis_was_reduced():
+    import xarray as xr
+
+    from floatsys.sweeps.plots import plot_power_matrix, reduction_note
+
+    h, t, c = [1.0, 2.0], [6.0, 8.0], [5e3, 2e4]
+    power = np.arange(8.0).reshape(2, 2, 2, 1) * 100.0
+    power[1, 1, 0, 0] = 5000.0  # the lower damping wins in one sea state
+    ds = xr.Dataset({"absorbed_power": (("H", "T", "tether.damping", "seed"), power)},
+                    coords={"H": ("H", h, {"units": "m"}), "T": ("T", t, {"units": "s"}),
+                            "tether.damping": ("tether.damping", c, {"units": "N s/m"}),
+                            "seed": [0]})
+    note = reduction_note(ds, ds["absorbed_power"], "H", "T")
+    assert note == "best (max) over tether.damping = 5000 .. 20000 N s/m (2 values)"
+    fig = plot_power_matrix(ds)
+    assert note in fig.axes[0].get_title()
+    cells = {tx.get_text() for tx in fig.axes[0].texts}
+    assert cells == {"0.1\n@2e+04", "0.3\n@2e+04", "0.5\n@2e+04", "5\n@5e+03"}
