@@ -296,6 +296,8 @@ def test_cli_sweep_writes_results_and_plots(tiny_model, tmp_path, capsys):
     assert "4 ok, 0 failed" in capsys.readouterr().out
     ds = floatsys.load_results(out)
     assert ds.sizes["Hs"] == 2 and ds.sizes["Tp"] == 2
+    # unit strings a unit library reads: per motion, not "m or rad"
+    assert list(ds["motion_unit"].values) == ["m"] and "units" not in ds["rms_motion"].attrs
     assert plot.stat().st_size > 1000 and cw.stat().st_size > 1000
     rc = main(["sweep", tiny_model, "--grid", "Hs=1:x:1", "--tf", "20", "--dt", "0.1",
                "--scheduler", "serial"])

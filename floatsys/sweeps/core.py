@@ -133,6 +133,22 @@ def _schema(model: Any) -> dict[str, tuple[str | None, list[str], str, str]]:
     return schema
 
 
+def _motion_units(ds: xr.Dataset) -> None:
+    """Per-motion unit strings (m or rad by DOF) as the coordinate ``motion_unit``, instead of
+    a prose ``units`` that unit libraries cannot read."""
+    if "motion" not in ds.dims:
+        return
+    from floatsys.conventions import DOF_POSITION_UNITS
+
+    labels = [str(v) for v in ds["motion"].values]
+    ds.coords["motion_unit"] = ("motion", [DOF_POSITION_UNITS[lab.rpartition(".")[2]]
+                                           for lab in labels])
+    for name in ("rms_motion", "max_motion"):
+        if name in ds:
+            ds[name].attrs.pop("units", None)
+            ds[name].attrs["units_by_motion"] = "motion_unit"
+
+
 def _wave_power(ds: xr.Dataset, system: Any, model: Any) -> None:
     """Add ``wave_power`` (W/m) and ``capture_width`` (m) when the sea state is known."""
     from floatsys.waves import IrregularWave, RegularWave
@@ -500,6 +516,7 @@ def sweep(
     ds = store.assemble(records.records.values(), g, seed_list, _schema(model), grid_attrs,
                         attrs)
     _wave_power(ds, probe, model)
+    _motion_units(ds)
     if out_path is not None:
         store.save_dataset(ds, out_path)
     return ds
