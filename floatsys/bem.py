@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from floatsys.bem_mesh import MeshSpec, buoy_meshes, max_panel_size, resolved_omega_max
 from floatsys.errors import ModelError
 
 #: Body name used for the DOF labels (``"buoy.heave"``).
@@ -63,21 +64,13 @@ class BuoyGeometry:
 EXAMPLE_BUOY = BuoyGeometry()
 
 
-def mesh_counts(geometry: BuoyGeometry, resolution: int) -> tuple[int, int, int]:
-    """Panel counts (radial, circumferential, vertical) for ``resolution`` panels around.
-
-    Panels are kept roughly square: their size is ``2 pi r / resolution`` on the side and bottom.
-    """
-    if resolution < 8:
-        raise ModelError(f"must be at least 8 panels around, got {resolution}",
-                         owner="bem", field="resolution")
-    size = 2 * math.pi * geometry.radius / resolution
-    n_radial = max(2, math.ceil(geometry.radius / size))
-    n_vertical = max(2, math.ceil(geometry.draft / size))
-    return n_radial, resolution, n_vertical
+#: Default mesh of ``floatsys bem``: 96 wedges (rim arc 0.082 m, resolves omega <= 9.8 rad/s at
+#: 8 panels per wavelength), 41 radial and 14 side panels (0.030 m), uniform spacing. The mesh
+#: study (wamit_results/buoy/README.md) compares it with the twice finer mesh.
+DEFAULT_MESH = MeshSpec(96, 41, 14, grading=0.0)
 
 
-def buoy_body(geometry: BuoyGeometry = EXAMPLE_BUOY, *, resolution: int = 64,
+def buoy_body(geometry: BuoyGeometry = EXAMPLE_BUOY, *, mesh: MeshSpec = DEFAULT_MESH,
               omega_lid: float = 12.0) -> Any:
     """The Capytaine ``FloatingBody`` of the buoy, 6 rigid DOFs about the origin, with a lid.
 
@@ -85,28 +78,36 @@ def buoy_body(geometry: BuoyGeometry = EXAMPLE_BUOY, *, resolution: int = 64,
     ----------
     geometry
         The buoy dimensions.
-    resolution
-        Panels around the circumference (see :func:`mesh_counts`).
+    mesh
+        Panel counts of the rotation-symmetric mesh (:class:`floatsys.bem_mesh.MeshSpec`).
     omega_lid
-        Highest frequency (rad/s) below which the lid must remove irregular frequencies.
+        Highest frequency (rad/s) below which the lid must remove irregular frequencies; the lid
+        sits at Capytaine's ``lowest_lid_position(omega_lid)``.
 
     Returns
     -------
     capytaine.FloatingBody
-        Hull mesh (immersed part) plus interior lid at the waterline plane below the surface.
+        Hull (immersed part) and interior lid, both ``RotationSymmetricMesh``.
     """
     import capytaine as cpt
 
-    counts = mesh_counts(geometry, resolution)
-    # A cylinder centred on the waterline with twice the draft, clipped at z = 0.
-    hull = cpt.mesh_vertical_cylinder(length=2 * geometry.draft, radius=geometry.radius,
-                                      center=(0.0, 0.0, 0.0), resolution=counts,
-                                      name=f"{BUOY_NAME}_hull").immersed_part()
-    lid = hull.generate_lid(z=hull.lowest_lid_position(omega_max=omega_lid))
+    # The lid height depends on the hull only; a provisional lid is needed to build the pair.
+    hull, _ = buoy_meshes(geometry.radius, geometry.draft, mesh, -0.5 * geometry.draft)
+    lid_z = float(hull.lowest_lid_position(omega_max=omega_lid))
+    hull, lid = buoy_meshes(geometry.radius, geometry.draft, mesh, lid_z)
     return cpt.FloatingBody(mesh=hull, lid_mesh=lid,
                             dofs=cpt.rigid_body_dofs(rotation_center=(0.0, 0.0, 0.0)),
                             center_of_mass=geometry.center_of_gravity, mass=geometry.mass,
                             name=BUOY_NAME)
+
+
+def merged_body(body: Any) -> Any:
+    """The same body on plain (non-symmetric) meshes: Capytaine 3.0's hydrostatics need it."""
+    import capytaine as cpt
+
+    lid = body.lid_mesh.merged() if body.lid_mesh is not None else None
+    return cpt.FloatingBody(mesh=body.mesh.merged(), lid_mesh=lid, dofs=body.dofs,
+                            center_of_mass=body.center_of_mass, mass=body.mass, name=body.name)
 
 
 def omega_grid(omega_min: float = 0.02, omega_max: float = 12.0, n_omega: int = 160,
@@ -140,79 +141,155 @@ def buoyancy_stiffness(body: Any, *, rho: float, g: float) -> np.ndarray:
     import capytaine as cpt
 
     # Same hull, centre of mass moved to the rotation centre: the m g zG term vanishes.
-    at_origin = cpt.FloatingBody(mesh=body.mesh, dofs=body.dofs, mass=body.mass,
+    at_origin = cpt.FloatingBody(mesh=merged_body(body).mesh, dofs=body.dofs, mass=body.mass,
                                  center_of_mass=(0.0, 0.0, 0.0), name=body.name)
     return np.asarray(at_origin.compute_hydrostatic_stiffness(rho=rho, g=g).values, dtype=float)
 
 
+def _hydrostatics(ds: xr.Dataset, body: Any, *, rho: float, g: float) -> xr.Dataset:
+    """Add Capytaine's hydrostatics variables (computed on the merged mesh) to ``ds``."""
+    from capytaine.io.xarray import compute_hydrostatics_dataset
+
+    hs = compute_hydrostatics_dataset(merged_body(body), rho=rho, g=g)
+    hs = hs.assign_coords(radiating_dof=ds.coords["radiating_dof"].to_index(),
+                          influenced_dof=ds.coords["influenced_dof"].to_index())
+    hs = hs.drop_vars([c for c in ("rho", "g") if c in hs.coords])
+    attrs = dict(ds.attrs)
+    out = xr.merge([ds, hs], compat="no_conflicts", join="outer")
+    out.attrs = attrs
+    out["hydrostatic_stiffness"] = (("influenced_dof", "radiating_dof"),
+                                    buoyancy_stiffness(body, rho=rho, g=g))
+    return out
+
+
 def run_buoy_bem(omegas: Sequence[float], *, geometry: BuoyGeometry = EXAMPLE_BUOY,
-                 resolution: int = 64, rho: float = 1025.0, g: float = 9.81,
+                 mesh: MeshSpec = DEFAULT_MESH, rho: float = 1025.0, g: float = 9.81,
                  wave_directions: Sequence[float] = (0.0, math.pi),
-                 n_jobs: int = 1, method: str = "indirect") -> xr.Dataset:
+                 dofs: Sequence[str] | None = None, n_jobs: int = 1, method: str = "direct",
+                 limits: bool = True, post_process: bool = True) -> xr.Dataset:
     """Solve the radiation and diffraction problems of the buoy with Capytaine.
 
     Parameters
     ----------
     omegas
-        Finite frequencies (rad/s); omega = 0 and omega = inf are added.
-    geometry, resolution
+        Finite frequencies (rad/s), each resolved by the mesh (at least
+        :data:`floatsys.bem_mesh.PANELS_PER_WAVELENGTH` panels per wavelength, else
+        :class:`~floatsys.errors.ModelError` before any solve).
+    geometry, mesh
         See :func:`buoy_body`.
     rho, g
         Water density (kg/m^3) and gravity (m/s^2).
     wave_directions
         Headings (rad), 0 = towards +x.
+    dofs
+        Radiating DOFs (Capytaine names, e.g. ``["Surge", "Heave", "Pitch"]``); default all six.
     n_jobs
         Capytaine worker processes (1 on a shared machine).
+    method
+        Capytaine's BEM formulation: ``"direct"`` (default: converges faster with panel size
+        for this sharp-cornered hull, see the mesh study) or ``"indirect"``.
+    limits
+        Also solve omega = 0 and omega = inf (radiation only).
+    post_process
+        Add hydrostatics, symmetrise A and B and zero the negative diagonal damping that lies
+        within :data:`NEGATIVE_DAMPING_TOLERANCE` of its peak (see
+        :func:`clip_small_negative_damping`); the mesh study turns this off.
 
     Returns
     -------
     xarray.Dataset
         Capytaine's dataset (its own names, SI, its phase convention), with the buoyancy-only
         hydrostatic stiffness and attributes ``hydrostatics_include_gravity = 0``,
-        ``bem_runtime_s``, ``hull_panels``, ``lid_panels``, ``mesh_resolution``.
+        ``bem_runtime_s``, ``bem_cpu_s``, ``hull_panels``, ``lid_panels``, ``mesh``,
+        ``max_panel_size_m``, ``resolved_omega_max``.
     """
     import capytaine as cpt
+
+    from floatsys.bem_engine import fft_circulant_engine
 
     w = np.asarray(omegas, dtype=float)
     if w.size == 0 or np.any(~np.isfinite(w)) or np.any(w <= 0):
         raise ModelError("frequencies must be finite and positive", owner="bem", field="omega")
-    body = buoy_body(geometry, resolution=resolution, omega_lid=max(12.0, float(w.max())))
-    grid = np.concatenate([[0.0], np.unique(w), [np.inf]])
+    body = buoy_body(geometry, mesh=mesh, omega_lid=max(12.0, float(w.max())))
+    size = max_panel_size(body.mesh, body.lid_mesh)
+    w_res = resolved_omega_max(size, g)
+    if w.max() > w_res * (1 + 1e-9):
+        raise ModelError(f"omega = {w.max():.4g} rad/s is above {w_res:.4g} rad/s, the highest "
+                         f"frequency the mesh resolves ({mesh.describe()}: panels up to "
+                         f"{size:.4f} m, 8 per wavelength)", owner="bem", field="omega")
+    grid = np.unique(w)
+    if limits:
+        grid = np.concatenate([[0.0], grid, [np.inf]])
     test = xr.Dataset(coords={
         "omega": grid,
         "wave_direction": np.asarray(wave_directions, dtype=float),
-        "radiating_dof": list(body.dofs),
+        "radiating_dof": list(body.dofs) if dofs is None else list(dofs),
         "water_depth": [np.inf],
         "rho": [rho],
         "g": [g],
     })
     logger = logging.getLogger("capytaine")
     level = logger.level
-    # Capytaine logs one warning per skipped diffraction problem at omega = 0 / inf (expected).
+    # Capytaine logs one warning per skipped diffraction problem at omega = 0 / inf (expected)
+    # and one when the lid's normals are turned downwards (by design).
     logger.setLevel(logging.ERROR)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     try:
-        ds = cpt.BEMSolver().fill_dataset(test, body, n_jobs=n_jobs, progress_bar=False,
-                                          hydrostatics=True, method=method)
+        solver = cpt.BEMSolver(engine=fft_circulant_engine())
+        ds = solver.fill_dataset(test, body, n_jobs=n_jobs, progress_bar=False,
+                                 hydrostatics=False, method=method)
     finally:
         logger.setLevel(level)
-    runtime = time.perf_counter() - start
-    ds["hydrostatic_stiffness"] = (("influenced_dof", "radiating_dof"),
-                                   buoyancy_stiffness(body, rho=rho, g=g))
-    # (assigning variables may replace ds.attrs: evaluate before updating)
-    notes = symmetrise_radiation(ds)
+    runtime, cpu = time.perf_counter() - start, time.process_time() - cpu
+    notes: dict[str, str] = {}
+    if post_process:
+        ds = _hydrostatics(ds, body, rho=rho, g=g)
+        # (assigning variables may replace ds.attrs: evaluate before updating)
+        notes = symmetrise_radiation(ds)
+        notes.update(clip_small_negative_damping(ds))
     ds.attrs.update(notes)
     ds.attrs.update({
         "hydrostatics_include_gravity": 0,
         "bem_runtime_s": round(runtime, 2),
+        "bem_cpu_s": round(cpu, 2),
         "hull_panels": int(body.mesh.nb_faces),
         "lid_panels": int(body.lid_mesh.nb_faces),
-        "mesh_resolution": "radial, circumferential, vertical = "
-                           + ", ".join(str(c) for c in mesh_counts(geometry, resolution)),
+        "mesh": "rotation-symmetric, " + mesh.describe(),
+        "max_panel_size_m": round(size, 5),
+        "resolved_omega_max": round(w_res, 4),
         "body_draft_m": geometry.draft,
-        "lid_z_m": float(body.lid_mesh.vertices[:, 2].mean()),
+        "lid_z_m": float(body.lid_mesh.wedge.vertices[:, 2].mean()),
     })
     return ds
+
+
+#: Negative diagonal damping up to this fraction of the DOF's peak is mesh noise of a
+#: coefficient that is physically >= 0 near a zero (pitch near 6.5 rad/s): set to 0.
+NEGATIVE_DAMPING_TOLERANCE = 0.01
+
+
+def clip_small_negative_damping(ds: xr.Dataset) -> dict[str, str]:
+    """Zero the negative diagonal damping within 1 % of its peak, in place; say what was done.
+
+    Exact potential flow gives B_ii >= 0 (radiated power). Values below -1 % of the peak are
+    left alone (they are a real defect of the data, and the reader reports them).
+    """
+    da = ds["radiation_damping"].transpose("omega", "influenced_dof", "radiating_dof")
+    b = da.values.copy()
+    dofs = [str(d) for d in da["influenced_dof"].values]
+    parts = []
+    for i, dof in enumerate(dofs):
+        col = b[:, i, i]
+        finite = np.isfinite(col)
+        peak = np.abs(col[finite]).max() if finite.any() else 0.0
+        neg = finite & (col < 0) & (col >= -NEGATIVE_DAMPING_TOLERANCE * peak)
+        if peak > 0 and neg.any():
+            parts.append(f"{dof}: {int(neg.sum())} values, worst {col[neg].min():.3g} "
+                         f"({100 * -col[neg].min() / peak:.2g} % of peak)")
+            b[neg, i, i] = 0.0
+    ds["radiation_damping"] = (da.dims, b)
+    return {"radiation_damping_negative_clipped":
+            "; ".join(parts) + " set to 0" if parts else "none"}
 
 
 def symmetrise_radiation(ds: xr.Dataset) -> dict[str, str]:

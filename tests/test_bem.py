@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 from conftest import OES_SPHERE_H5, REPO, shared_file
 
-from floatsys.bem import EXAMPLE_BUOY, mesh_counts, omega_grid, run_buoy_bem, write_buoy_results
+from floatsys.bem import EXAMPLE_BUOY, buoy_body, omega_grid, run_buoy_bem, write_buoy_results
+from floatsys.bem_engine import fft_block_circulant, fft_circulant_engine
+from floatsys.bem_mesh import MeshSpec, max_panel_size, resolved_omega_max
 from floatsys.cli import main
 from floatsys.errors import ModelError
 from floatsys.hydro.data import make_hydro
@@ -25,13 +27,14 @@ RHO, G = 1025.0, 9.81
 H = "buoy.heave"
 #: Waterplane area of the 32-gon inscribed in the 1.25 m circle, relative to the circle.
 POLYGON_32 = 32 / (2 * math.pi) * math.sin(2 * math.pi / 32)
+COARSE = MeshSpec(32, 14, 5, grading=0.0)
 
 
 @pytest.fixture(scope="module")
 def coarse(tmp_path_factory):
-    """A 32-panels-around run at three frequencies (about 2 s on one core)."""
+    """A 32-wedge run at three frequencies (a few s on one core)."""
     out = tmp_path_factory.mktemp("bem")
-    ds = run_buoy_bem([0.3, 2.0, 3.5], resolution=32, rho=RHO, g=G)
+    ds = run_buoy_bem([0.3, 2.0, 3.5], mesh=COARSE, rho=RHO, g=G)
     files = write_buoy_results(ds, out)
     return ds, files, out
 
@@ -39,9 +42,57 @@ def coarse(tmp_path_factory):
 def test_geometry_draft_from_displacement():
     assert EXAMPLE_BUOY.draft == pytest.approx(2.0 / (math.pi * 1.25**2))
     assert EXAMPLE_BUOY.draft == pytest.approx(0.4074, abs=1e-4)
-    assert mesh_counts(EXAMPLE_BUOY, 96) == (16, 96, 5)
-    with pytest.raises(ModelError, match="resolution"):
-        mesh_counts(EXAMPLE_BUOY, 4)
+    assert MeshSpec(96, 41, 14, 0.0).refined(2) == MeshSpec(192, 82, 28, grading=0.0)
+    with pytest.raises(ModelError, match="n_around"):
+        MeshSpec(2, 10, 10)
+    with pytest.raises(ModelError, match="grading"):
+        MeshSpec(16, 10, 10, grading=1.5)
+
+
+def test_rotation_symmetric_mesh_geometry():
+    """Wedge mesh: closed hull of the right area and volume, lid inside, panel size, resolution."""
+    body = buoy_body(mesh=MeshSpec(48, 10, 4, grading=0.0))
+    hull, lid = body.mesh, body.lid_mesh
+    assert type(hull).__name__ == "RotationSymmetricMesh" and hull.n == 48
+    assert (hull.nb_faces, lid.nb_faces) == (48 * 14, 48 * 10)
+    polygon = 48 / (2 * math.pi) * math.sin(2 * math.pi / 48)
+    area = math.pi * 1.25**2 * polygon + 2 * 48 * 1.25 * math.sin(math.pi / 48) * EXAMPLE_BUOY.draft
+    assert float(hull.merged().faces_areas.sum()) == pytest.approx(area, rel=1e-9)
+    assert body.volume == pytest.approx(math.pi * 1.25**2 * polygon * EXAMPLE_BUOY.draft, rel=1e-6)
+    normals = hull.wedge.faces_normals
+    assert np.all(normals[:10, 2] < -0.99) and np.all(normals[10:, 0] > 0.99)
+    assert -EXAMPLE_BUOY.draft < float(lid.wedge.vertices[:, 2].mean()) < 0
+    # longest edge: the rim arc 2 r sin(pi / n), longer than 1.25 / 10 and draft / 4
+    size = max_panel_size(hull, lid)
+    assert size == pytest.approx(2 * 1.25 * math.sin(math.pi / 48), rel=1e-9)
+    w = resolved_omega_max(size, G)
+    assert 2 * math.pi * G / w**2 == pytest.approx(8 * size)
+    with pytest.raises(ModelError, match="resolves"):
+        run_buoy_bem([w * 1.01], mesh=MeshSpec(48, 10, 4, grading=0.0))
+
+
+def test_fft_block_circulant_product_equals_dense():
+    from capytaine.tools.block_circulant_matrices import BlockCirculantMatrix
+
+    rng = np.random.default_rng(3)
+    blocks = rng.normal(size=(7, 4, 4)) + 1j * rng.normal(size=(7, 4, 4))
+    x = rng.normal(size=28) + 1j * rng.normal(size=28)
+    dense = np.asarray(BlockCirculantMatrix(blocks))
+    np.testing.assert_allclose(fft_block_circulant(blocks) @ x, dense @ x, rtol=1e-12,
+                               atol=1e-12 * np.abs(dense @ x).max())
+
+
+def test_fft_engine_solves_as_capytaine_default():
+    import capytaine as cpt
+
+    body = buoy_body(mesh=MeshSpec(16, 6, 3, grading=0.0))
+    pbs = [cpt.RadiationProblem(body=body, omega=2.0, radiating_dof="Surge"),
+           cpt.DiffractionProblem(body=body, omega=2.0, wave_direction=0.3)]
+    ref = cpt.BEMSolver().solve_all(pbs, progress_bar=False)
+    new = cpt.BEMSolver(engine=fft_circulant_engine()).solve_all(pbs, progress_bar=False)
+    for r, n in zip(ref, new, strict=True):
+        for dof in ("Surge", "Heave", "Pitch"):
+            assert n.forces[dof] == pytest.approx(r.forces[dof], rel=1e-10, abs=1e-9)
 
 
 def test_omega_grid_dense_below_6():

@@ -4,14 +4,31 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import shlex
 import sys
 from pathlib import Path
+from typing import Any
 
 #: Output of ``floatsys bem`` without ``--out``.
 DEFAULT_OUT = Path("wamit_results") / "buoy"
+_DEFAULT_MESH_TEXT = "96,41,14"
+
+
+def _mesh_arg(text: str) -> Any:
+    from floatsys.bem_mesh import MeshSpec
+
+    try:
+        around, radial, side = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--mesh {text!r}: expected three integers AROUND,RADIAL,SIDE") from None
+    try:
+        return MeshSpec(around, radial, side, grading=0.0)
+    except Exception as exc:
+        raise argparse.ArgumentTypeError(f"--mesh {text!r}: {exc}") from None
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -26,17 +43,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     p.add_argument("--out", type=Path, default=DEFAULT_OUT,
                    help=f"output directory (default {DEFAULT_OUT})")
-    p.add_argument("--resolution", type=int, default=96,
-                   help="hull panels around the circumference (default 96)")
+    p.add_argument("--mesh", type=_mesh_arg, default=None, metavar="AROUND,RADIAL,SIDE",
+                   help="rotation-symmetric mesh: wedges around, radial panels on the bottom "
+                        "and lid, panels on the side (default "
+                        f"{_DEFAULT_MESH_TEXT})")
+    p.add_argument("--mesh-study", action="store_true",
+                   help="compare the mesh with the one twice as fine (surge, heave, pitch; "
+                        "0.2..8 rad/s), print the table and write nothing; exit 1 above 1 %%")
     p.add_argument("--omega-min", type=float, default=0.02, help="lowest frequency, rad/s")
-    p.add_argument("--omega-max", type=float, default=12.0, help="highest frequency, rad/s")
-    p.add_argument("--n-omega", type=int, default=160,
+    p.add_argument("--omega-max", type=float, default=None,
+                   help="highest frequency, rad/s (default: the highest the mesh resolves "
+                        "with 8 panels per wavelength, rounded down to 0.1 rad/s)")
+    p.add_argument("--n-omega", type=int, default=120,
                    help="number of finite frequencies (2/3 of them below 6 rad/s)")
     p.add_argument("--rho", type=float, default=1025.0, help="water density, kg/m^3")
     p.add_argument("--g", type=float, default=9.81, help="gravity, m/s^2")
     p.add_argument("--n-jobs", type=int, default=1, help="Capytaine worker processes")
     p.add_argument("--coarse", action="store_true",
-                   help="smoke run: 32 panels around, 4 frequencies 0.5..3.5 rad/s")
+                   help="smoke run: mesh 32,14,5, 4 frequencies 0.5..3.5 rad/s")
     return p
 
 
@@ -44,23 +68,31 @@ def run(args: argparse.Namespace) -> int:
     """Run the BEM, write the files, print what was written."""
     import capytaine
 
-    from floatsys.bem import omega_grid, run_buoy_bem, write_buoy_results
+    from floatsys.bem import DEFAULT_MESH, omega_grid, run_buoy_bem, write_buoy_results
+    from floatsys.bem_mesh import MeshSpec
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    mesh = args.mesh or DEFAULT_MESH
+    if args.mesh_study:
+        from floatsys.bem_study import mesh_study
+
+        study = mesh_study(mesh, rho=args.rho, g=args.g)
+        print(study.table())
+        return 0 if study.passed else 1
     if args.coarse:
-        resolution, omegas = 32, omega_grid(0.5, 3.5, 4)
+        mesh, omegas = MeshSpec(32, 14, 5, grading=0.0), omega_grid(0.5, 3.5, 4)
     else:
-        resolution = args.resolution
-        omegas = omega_grid(args.omega_min, args.omega_max, args.n_omega)
-    ds = run_buoy_bem(omegas, resolution=resolution, rho=args.rho, g=args.g, n_jobs=args.n_jobs)
+        omegas = omega_grid(args.omega_min, _omega_max(args, mesh), args.n_omega)
+    ds = run_buoy_bem(omegas, mesh=mesh, rho=args.rho, g=args.g, n_jobs=args.n_jobs)
     files = write_buoy_results(ds, args.out)
     provenance = {
         "command": " ".join(["floatsys bem", *(shlex.quote(a) for a in sys.argv[2:])])
         if len(sys.argv) > 1 and sys.argv[1] == "bem" else "floatsys bem (called from Python)",
         "capytaine_version": capytaine.__version__,
         "python": platform.python_version(),
-        "resolution_around": resolution,
-        "mesh": ds.attrs["mesh_resolution"],
+        "mesh": ds.attrs["mesh"],
+        "max_panel_size_m": ds.attrs["max_panel_size_m"],
+        "resolved_omega_max": ds.attrs["resolved_omega_max"],
         "hull_panels": ds.attrs["hull_panels"],
         "lid_panels": ds.attrs["lid_panels"],
         "lid_z_m": ds.attrs["lid_z_m"],
@@ -71,6 +103,8 @@ def run(args: argparse.Namespace) -> int:
         "rho": args.rho,
         "g": args.g,
         "bem_runtime_s": ds.attrs["bem_runtime_s"],
+        "bem_cpu_s": ds.attrs["bem_cpu_s"],
+        "method": ds.attrs.get("method", "direct"),
         "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
         "files": [f.name for f in files],
     }
@@ -80,7 +114,17 @@ def run(args: argparse.Namespace) -> int:
     os.replace(tmp, prov)
     print(f"Capytaine {capytaine.__version__}: {ds.attrs['hull_panels']} hull + "
           f"{ds.attrs['lid_panels']} lid panels, {omegas.size} frequencies + 0 and inf, "
-          f"{ds.attrs['bem_runtime_s']:.1f} s")
+          f"{ds.attrs['bem_runtime_s']:.1f} s wall, {ds.attrs['bem_cpu_s']:.1f} s CPU")
     for f in [*files, prov]:
         print(f"wrote {f} ({f.stat().st_size / 1024:.0f} kB)")
     return 0
+
+
+def _omega_max(args: argparse.Namespace, mesh: Any) -> float:
+    """``--omega-max`` or the highest frequency the mesh resolves, rounded down to 0.1 rad/s."""
+    from floatsys.bem import buoy_body
+    from floatsys.bem_mesh import max_panel_size, resolved_omega_max
+
+    body = buoy_body(mesh=mesh)
+    w_res = resolved_omega_max(max_panel_size(body.mesh, body.lid_mesh), args.g)
+    return args.omega_max if args.omega_max is not None else math.floor(10 * w_res) / 10
