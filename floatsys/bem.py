@@ -64,10 +64,10 @@ class BuoyGeometry:
 EXAMPLE_BUOY = BuoyGeometry()
 
 
-#: Default mesh of ``floatsys bem``: 96 wedges (rim arc 0.082 m, resolves omega <= 9.8 rad/s at
-#: 8 panels per wavelength), 41 radial and 14 side panels (0.030 m), uniform spacing. The mesh
-#: study (wamit_results/buoy/README.md) compares it with the twice finer mesh.
-DEFAULT_MESH = MeshSpec(96, 41, 14, grading=0.0)
+#: Default mesh of ``floatsys bem``: 128 wedges (rim arc 0.061 m: resolves omega <= 11.3 rad/s
+#: at 8 panels per wavelength), 41 radial and 14 side panels in sine spacing towards the bottom
+#: corner. The mesh study (wamit_results/buoy/README.md) compares it with the twice finer mesh.
+DEFAULT_MESH = MeshSpec(128, 41, 14, grading=1.0)
 
 
 def buoy_body(geometry: BuoyGeometry = EXAMPLE_BUOY, *, mesh: MeshSpec = DEFAULT_MESH,

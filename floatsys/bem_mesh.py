@@ -4,8 +4,10 @@ The buoy is a body of revolution, so the mesh is one wedge of ``2 pi / n`` repea
 about the vertical axis (:class:`capytaine.RotationSymmetricMesh`): Capytaine then solves ``n``
 systems of one wedge's size instead of one of the whole mesh, which makes fine meshes cheap.
 The wedge is built from the meridian profile: bottom from the axis to the rim, side from the
-bottom corner to the waterline; the lid is a disk at ``z_lid`` below the waterline. Panels are
-graded towards the sharp bottom corner and the waterline, where the potential varies fastest.
+bottom corner to the waterline; the lid is a disk at ``z_lid`` below the waterline. Bottom and
+side panels are graded towards the sharp bottom corner, where the flow is singular: in the mesh
+study this halves the difference to the twice finer mesh (pitch damping: 0.65 % instead of
+1.2 % of its peak at 64 wedges, 41 -> 82 radial panels).
 """
 
 from __future__ import annotations
@@ -35,8 +37,10 @@ class MeshSpec:
     n_vertical
         Panels on the side, bottom corner to waterline.
     grading
-        0 = uniform spacing; 1 = full cosine clustering at the rim (bottom, lid) and at both
-        ends of the side. Intermediate values blend the two linearly.
+        Clustering of the bottom and side panels towards the sharp bottom corner, where the
+        flow is singular: 0 = uniform, 1 = sine spacing (bottom ``r = R sin(pi u / 2)``, side
+        likewise from the waterline down); values in between blend the two linearly. The lid
+        is uniform.
     """
 
     n_around: int
@@ -73,11 +77,10 @@ class MeshSpec:
         return self.n_radial + self.n_vertical, self.n_radial
 
 
-def _graded(n: int, grading: float, *, both_ends: bool) -> np.ndarray:
-    """n + 1 nodes on [0, 1], clustered at 1 (or at both ends) by ``grading``."""
+def _graded(n: int, grading: float) -> np.ndarray:
+    """n + 1 nodes on [0, 1], clustered towards 1 by ``grading`` (0: uniform, 1: sine)."""
     u = np.linspace(0.0, 1.0, n + 1)
-    clustered = 0.5 * (1.0 - np.cos(np.pi * u)) if both_ends else np.sin(0.5 * np.pi * u)
-    return (1.0 - grading) * u + grading * clustered
+    return (1.0 - grading) * u + grading * np.sin(0.5 * np.pi * u)
 
 
 def buoy_meshes(radius: float, draft: float, spec: MeshSpec, lid_z: float) -> tuple[Any, Any]:
@@ -102,12 +105,13 @@ def buoy_meshes(radius: float, draft: float, spec: MeshSpec, lid_z: float) -> tu
     if not (-draft < lid_z < 0.0):
         raise ModelError(f"lid at z = {lid_z} m is not inside the hull (-{draft} .. 0)",
                          owner="bem mesh", field="lid_z")
-    r = radius * _graded(spec.n_radial, spec.grading, both_ends=False)
-    z = -draft + draft * _graded(spec.n_vertical, spec.grading, both_ends=True)
+    # bottom: axis -> rim, side: waterline -> bottom corner, both clustered at the corner
+    r = radius * _graded(spec.n_radial, spec.grading)
+    z = -draft * _graded(spec.n_vertical, spec.grading)[::-1]
     profile = np.array([(ri, 0.0, -draft) for ri in r] + [(radius, 0.0, zi) for zi in z[1:]])
     hull = cpt.RotationSymmetricMesh.from_profile_points(profile, n=spec.n_around,
                                                           name="buoy_hull")
-    disk = np.array([(ri, 0.0, lid_z) for ri in r])
+    disk = np.array([(ri, 0.0, lid_z) for ri in np.linspace(0.0, radius, spec.n_radial + 1)])
     lid = cpt.RotationSymmetricMesh.from_profile_points(disk, n=spec.n_around, name="buoy_lid")
     return hull, lid
 

@@ -69,7 +69,7 @@ class MeshStudy:
                  f"{self.fine.describe()} ({self.panels[1]} panels), "
                  f"{len(self.omegas)} frequencies {min(self.omegas):g}..{max(self.omegas):g} "
                  "rad/s; max |difference| / peak of the fine mesh (at rad/s):", "",
-                 "| DOF | " + " | ".join(QUANTITIES) + " |",
+                 "| DOF | " + " | ".join(q.replace("|", "\\|") for q in QUANTITIES) + " |",
                  "|---|" + "---|" * len(QUANTITIES)]
         for dof in STUDY_DOFS:
             cells = []

@@ -261,25 +261,50 @@ def test_cli_bem_coarse(tmp_path, capsys):
         assert (tmp_path / name).is_file()
 
 
+def test_mesh_study_compares_a_mesh_with_the_twice_finer_one():
+    from floatsys.bem_study import QUANTITIES, STUDY_DOFS, mesh_study
+
+    study = mesh_study(MeshSpec(24, 8, 3, grading=1.0), omegas=[1.0, 2.5])
+    assert study.fine == MeshSpec(48, 16, 6, grading=1.0)
+    assert study.panels == (24 * 19, 48 * 38)
+    assert set(study.rel_diff) == {(d, q) for d in STUDY_DOFS for q in QUANTITIES}
+    # 24 wedges are within 15 % of 48 (measured 8.7 %, pitch damping; peak-normalised); a
+    # mix-up of DOFs or of the two runs would give O(1)
+    assert 0 < study.worst < 0.15
+    assert study.passed == (study.worst <= 0.01)
+    table = study.table()
+    assert "| Pitch |" in table and "\\|X\\|" in table and ("PASS" in table or "FAIL" in table)
+
+
 def test_committed_buoy_results_read_back():
+    import xarray as xr
+
     nc = REPO / "wamit_results" / "buoy" / "buoy.nc"
     if not nc.is_file():
         pytest.skip("wamit_results/buoy/buoy.nc not generated yet (python -m floatsys bem)")
+    stem = nc.with_suffix("")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # high-frequency damping noise, reported by the reader
+        warnings.simplefilter("error")  # shipped data: read with no warning at all
         h = read_capytaine_nc(nc)
-    assert h.sizes["omega"] >= 120 and float(h["omega"].max()) >= 12.0
+        num = read_hydro(stem.with_name("buoy.1"), rho=RHO, g=G)
+    w = h["omega"].values
+    # irregular seas of Tp 4..14 s need 0.4 w_p .. 5 w_p = 0.18 .. 7.9 rad/s (floatsys.waves)
+    assert h.sizes["omega"] >= 100 and w[0] <= 0.18 and w[-1] >= 7.9
+    with xr.open_dataset(nc) as raw:
+        attrs = dict(raw.attrs)
+    # every frequency written is resolved: 8 panels (longest edge) per wavelength
+    assert 2 * math.pi * G / w[-1] ** 2 >= 8 * float(attrs["max_panel_size_m"]) * (1 - 1e-4)
+    assert attrs["method"] == "direct" and "rotation-symmetric" in attrs["mesh"]
+    # no negative diagonal damping (surge .. pitch), the radiated power is >= 0
+    b = np.einsum("kii->ki", h["radiation_damping"].values)[:, :5]
+    assert b.min() >= 0.0
     c33 = float(h["hydrostatic_stiffness"].sel(influenced_dof=H, radiating_dof=H))
     assert c33 == pytest.approx(RHO * G * math.pi * 1.25**2, rel=0.01)
-    stem = nc.with_suffix("")
     for suffix in (".1", ".3", ".hst"):
         assert stem.with_name(stem.name + suffix).is_file()
     total = sum(p.stat().st_size for p in nc.parent.iterdir())
     assert total < 2 * 1024 * 1024
     # the WAMIT numeric form holds the same numbers (7 significant digits in the text files)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        num = read_hydro(stem.with_name("buoy.1"), rho=RHO, g=G)
     for name in ("added_mass", "radiation_damping", "added_mass_inf", "added_mass_zero",
                  "hydrostatic_stiffness", "excitation_force"):
         ref = h[name].values

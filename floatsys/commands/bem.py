@@ -14,7 +14,7 @@ from typing import Any
 
 #: Output of ``floatsys bem`` without ``--out``.
 DEFAULT_OUT = Path("wamit_results") / "buoy"
-_DEFAULT_MESH_TEXT = "96,41,14"
+_DEFAULT_MESH_TEXT = "128,41,14"
 
 
 def _mesh_arg(text: str) -> Any:
@@ -26,7 +26,7 @@ def _mesh_arg(text: str) -> Any:
         raise argparse.ArgumentTypeError(
             f"--mesh {text!r}: expected three integers AROUND,RADIAL,SIDE") from None
     try:
-        return MeshSpec(around, radial, side, grading=0.0)
+        return MeshSpec(around, radial, side, grading=1.0)
     except Exception as exc:
         raise argparse.ArgumentTypeError(f"--mesh {text!r}: {exc}") from None
 
@@ -45,7 +45,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help=f"output directory (default {DEFAULT_OUT})")
     p.add_argument("--mesh", type=_mesh_arg, default=None, metavar="AROUND,RADIAL,SIDE",
                    help="rotation-symmetric mesh: wedges around, radial panels on the bottom "
-                        "and lid, panels on the side (default "
+                        "and lid, panels on the side; bottom and side in sine spacing towards "
+                        "the corner (default "
                         f"{_DEFAULT_MESH_TEXT})")
     p.add_argument("--mesh-study", action="store_true",
                    help="compare the mesh with the one twice as fine (surge, heave, pitch; "
@@ -80,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         print(study.table())
         return 0 if study.passed else 1
     if args.coarse:
-        mesh, omegas = MeshSpec(32, 14, 5, grading=0.0), omega_grid(0.5, 3.5, 4)
+        mesh, omegas = MeshSpec(32, 14, 5, grading=1.0), omega_grid(0.5, 3.5, 4)
     else:
         omegas = omega_grid(args.omega_min, _omega_max(args, mesh), args.n_omega)
     ds = run_buoy_bem(omegas, mesh=mesh, rho=args.rho, g=args.g, n_jobs=args.n_jobs)
