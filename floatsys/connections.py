@@ -9,16 +9,22 @@ opposite on the two bodies, with moments ``(R p) x F`` about each body reference
 Slack: a line cannot push, and a slack line (shorter than its natural length, ``e < 0``)
 carries no force, its damper included: the damper acts only while the line is taut. The raw line
 force ``T = spring(e) + H(e) damper(e_dot) + force_input``, with ``H`` a C1 step of the
-elongation (0 for ``e <= 0``, 1 for ``e >= eps``, ``s^2 (3 - 2 s)`` with ``s = e / eps``
-between), becomes ``tension = 0.5 (T + sqrt(T^2 + (k eps)^2))`` with
-``eps = <name>.slack_smoothing`` (m) and ``k`` the line stiffness: a smooth maximum whose error
-is at most ``k eps / 2`` (at ``T=0``) and ``(k eps)^2 / (4 |T|)`` away from it. The step is
-exact outside the band ``0 < e < eps``, so both tend to the exact law
-``max(0, spring + [e > 0] damper + force_input)`` as ``eps -> 0``; ``eps = 0`` is that exact
-law. Without the step the damper of a re-stretching slack line (``e < 0``, ``e_dot > 0``) would
-pull before the line is taut. The smoothing keeps the right-hand side differentiable for the
-adaptive implicit solvers. ``force_input`` (e.g. a winch) is added before the slack limit and is
-not gated by the step.
+elongation (0 for ``e <= 0``, 1 for ``e >= eps_e``, ``s^2 (3 - 2 s)`` with ``s = e / eps_e``
+between), becomes ``tension = T s (2 - s)`` with ``s = clip(T / w, 0, 1)``: exactly 0 for
+``T <= 0`` (a slack line carries no force at all), exactly ``T`` for ``T >= w``, C1 between and
+never above ``max(0, T)`` (the largest deficit is ``4 w / 27``, at ``T = w / 3``).
+
+The smoothing is set by ``eps = <name>.slack_smoothing`` (m): 0 is the exact law
+``max(0, spring + [e > 0] damper + force_input)``, larger is smoother. It is a width in force,
+``w = eps min(k, k_cap)``, with ``k`` the line stiffness (the largest slope of a tabulated
+spring) and ``k_cap = m g / 1 m`` the stiffness that carries the weight of the lighter connected
+body at 1 m of elongation; ``eps_e = w / k`` is the matching band in elongation. For ordinary
+lines (``k <= k_cap``) this is the band ``0 < e < eps`` in elongation; a stiffer line keeps the
+force width ``eps / 1 m`` times that weight, so the force error stays a fixed small fraction of
+the loads whatever ``k`` (a width ``k eps`` would give a 1e12 N/m line a band of 1e9 N and
+hang the plate on the smoothing instead of the line). The law keeps the right-hand side
+differentiable for the adaptive implicit solvers. ``force_input`` (e.g. a winch) is added before
+the slack limit and is not gated by the step.
 
 Parameters: a linear spring (``stiffness``) is the ODE parameter ``<name>.stiffness`` (N/m); a
 tabulated spring (``spring_table``) is fixed and scaled by ``<name>.spring_scale`` (-, default 1).
@@ -41,6 +47,9 @@ from floatsys.validation import flag
 
 #: Attachment points farther than this from their body reference point are rejected (m).
 MAX_ATTACHMENT_DISTANCE = 1e3
+#: Elongation (m) at which a line of the capping stiffness ``k_cap`` carries the weight of the
+#: lighter connected body (see the module notes on slack smoothing).
+SMOOTHING_REFERENCE_LENGTH = 1.0
 
 
 def _point(owner: str, name: str, value: Any) -> np.ndarray:
@@ -114,13 +123,28 @@ def smooth_step(value: Any, width: Any) -> Any:
 
 
 def smooth_max0(value: Any, width: Any) -> Any:
-    """Smooth ``max(0, value)``: ``0.5 (value + sqrt(value^2 + width^2))``; exact for width 0.
+    """C1 ``max(0, value)`` with compact support: ``value s (2 - s)``, ``s = clip(value/width)``.
 
-    Width 0 switches to ``fmax(0, value)`` so the derivative stays finite at ``value = 0``
-    (the square-root form would give 0/0 there).
+    Exactly 0 for ``value <= 0``, exactly ``value`` for ``value >= width`` and between the two
+    (never above ``max(0, value)``, at most ``4 width / 27`` below it) in the band, with a
+    continuous derivative (0 at ``value = 0``, 1 at ``value = width``). Width 0 is
+    ``fmax(0, value)``.
     """
-    smooth = 0.5 * (value + ca.sqrt(value**2 + width**2))
-    return ca.if_else(width > 0, smooth, ca.fmax(value, 0))
+    s = ca.fmin(ca.fmax(value / ca.fmax(width, 1e-300), 0), 1)
+    return ca.if_else(width > 0, value * s * (2 - s), ca.fmax(value, 0))
+
+
+def smoothing_stiffness_cap(masses: Sequence[float], g: float) -> float:
+    """``k_cap`` (N/m): the stiffness that carries the lighter body's weight at 1 m.
+
+    Parameters
+    ----------
+    masses
+        Masses (kg) of the bodies a line connects (one for a ground line).
+    g
+        Gravity (m/s^2).
+    """
+    return float(min(masses)) * g / SMOOTHING_REFERENCE_LENGTH
 
 
 @dataclass(frozen=True, eq=False)
@@ -267,7 +291,8 @@ class Tether:
         return ca.DM(x0) + position[:3] + lever, lever
 
     def forces(self, a: dict[str, Any], b: dict[str, Any] | None, params: dict[str, Any],
-               force_input: Any, natural_length: float) -> dict[str, Any]:
+               force_input: Any, natural_length: float,
+               stiffness_cap: float = np.inf) -> dict[str, Any]:
         """Line force on both bodies.
 
         Parameters
@@ -281,13 +306,17 @@ class Tether:
             Added to the raw line force (N) before the slack limit (not gated by the step).
         natural_length
             Unstretched length (m).
+        stiffness_cap
+            ``k_cap`` (N/m) of the slack smoothing (:func:`smoothing_stiffness_cap`); infinite
+            keeps the width ``k eps``.
 
         Returns
         -------
         dict
             ``force_a``, ``force_b`` (6-vectors, global axes, about each reference point; the
             latter ``None`` for ground), ``tension`` (N), ``elongation`` (m),
-            ``elongation_rate`` (m/s).
+            ``elongation_rate`` (m/s), ``damper_force`` (N, the damper's part of the raw line
+            force, gated by the slack step).
         """
         pa, la = self.attachment_global(a["x0"], a["position"], self.point_a)
         va = a["velocity"][:3] + ca.cross(a["velocity"][3:], la)
@@ -317,8 +346,12 @@ class Tether:
             damper = params[f"{n}.damper_scale"] * piecewise_linear(rate, self.damper_table)
         if self.slack:
             eps = params[f"{n}.slack_smoothing"]
-            raw = spring + smooth_step(elong, eps) * damper + force_input
-            tension = smooth_max0(raw, k_ref * eps)
+            k_s = ca.fmin(k_ref, stiffness_cap) if np.isfinite(stiffness_cap) else k_ref
+            width = eps * k_s
+            # the elongation band where the spring alone reaches the width (eps if k <= k_cap)
+            band = ca.if_else(k_ref > k_s, width / ca.fmax(k_ref, 1e-300), eps)
+            damper = smooth_step(elong, band) * damper
+            tension = smooth_max0(spring + damper + force_input, width)
         else:
             tension = spring + damper + force_input
         f_a = tension * unit
@@ -328,6 +361,7 @@ class Tether:
             "tension": tension,
             "elongation": elong,
             "elongation_rate": rate,
+            "damper_force": damper,
         }
         return out
 

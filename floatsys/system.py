@@ -51,7 +51,12 @@ import casadi as ca
 import numpy as np
 
 from floatsys.bodies import Body
-from floatsys.connections import LinearPTO, Tether, check_connection_bodies
+from floatsys.connections import (
+    LinearPTO,
+    Tether,
+    check_connection_bodies,
+    smoothing_stiffness_cap,
+)
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, DOF_POSITION_UNITS
 from floatsys.errors import ModelError
 from floatsys.forces import (
@@ -1084,8 +1089,9 @@ class System:
             if length is None:
                 xb = None if tet.body_b is None else self._body[tet.body_b].x0
                 length = tet.reference_length(self._body[tet.body_a].x0, xb)
+            cap = smoothing_stiffness_cap([self._body[b].mass for b in tet.bodies], self.g)
             out = tet.forces(state(tet.body_a), state(tet.body_b), bld.p,
-                             bld.u[f"{tet.name}.force_input"], length)
+                             bld.u[f"{tet.name}.force_input"], length, stiffness_cap=cap)
             bld.forces[tet.body_a]["tether"] += out["force_a"]
             if tet.body_b is not None:
                 bld.forces[tet.body_b]["tether"] += out["force_b"]
@@ -1099,7 +1105,7 @@ class System:
                 (Signal(f"{tet.name}.damper_power", "W",
                         "power dissipated by the line's damper (its force while taut times "
                         "the elongation rate)"),
-                 self._tether_damper_force(tet, out, bld.p) * out["elongation_rate"]),
+                 out["damper_force"] * out["elongation_rate"]),
             ]
         for pto in self.ptos:
             out = pto.forces(state(pto.body_a), state(pto.body_b), bld.p,
@@ -1118,25 +1124,6 @@ class System:
                 (Signal(f"{pto.name}.relative_velocity", vu, "v_a - v_b along the PTO"),
                  out["relative_velocity"]),
             ]
-
-    @staticmethod
-    def _tether_damper_force(tet: Tether, out: Mapping[str, Any], p: Mapping[str, Any]) -> Any:
-        """The damper part of a tether's line force (N), as in :meth:`Tether.forces`.
-
-        A slack line's damper acts only while taut (the same C1 step of the elongation), so
-        its power is zero while slack; near the slack limit the smoothed tension can differ
-        from spring + damper by the smoothing scale.
-        """
-        from floatsys.connections import piecewise_linear, smooth_step
-
-        rate = out["elongation_rate"]
-        if tet.damper_table is None:
-            force = p[f"{tet.name}.damping"] * rate
-        else:
-            force = p[f"{tet.name}.damper_scale"] * piecewise_linear(rate, tet.damper_table)
-        if tet.slack:
-            force = smooth_step(out["elongation"], p[f"{tet.name}.slack_smoothing"]) * force
-        return force
 
     def _user(self, bld: _Build, sym_wave: Any) -> list[str]:
         kinds = []

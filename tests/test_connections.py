@@ -83,17 +83,18 @@ def test_slack_line_never_pushes_and_smoothing_converges():
         for dz in np.linspace(-0.5, 0.5, 21):  # body up = line longer
             out = _evaluate(tether, np.r_[0, 0, dz, 0, 0, 0], zero, zero, zero, params)
             exact = max(0.0, k * dz)
-            assert out["tension"][0] >= 0.0
-            assert out["tension"][0] - exact <= 0.5 * k * eps + 1e-9
-            if eps == 0.0:
+            # never above the exact law, at most 4 w / 27 below it (w = k eps, k below k_cap)
+            assert 0.0 <= out["tension"][0] <= exact + 1e-9
+            assert exact - out["tension"][0] <= 4 * k * eps / 27 + 1e-9
+            if eps == 0.0 or dz >= eps or dz <= 0.0:
                 assert out["tension"][0] == pytest.approx(exact, abs=1e-9)
-    # the largest error (at T = 0) is k eps / 2 and goes to zero with eps
+    # the largest error (at e = eps / 3) is 4 k eps / 27 and goes to zero with eps
     errors = []
     for eps in (1e-2, 1e-3, 1e-4):
         params = {"line.stiffness": k, "line.damping": 0.0, "line.slack_smoothing": eps}
-        out = _evaluate(tether, zero, zero, zero, zero, params)
-        errors.append(out["tension"][0])
-        assert out["tension"][0] == pytest.approx(0.5 * k * eps, rel=1e-9)
+        out = _evaluate(tether, np.r_[0, 0, eps / 3, 0, 0, 0], zero, zero, zero, params)
+        errors.append(k * eps / 3 - out["tension"][0])
+        assert errors[-1] == pytest.approx(4 * k * eps / 27, rel=1e-6)
     assert errors[0] > errors[1] > errors[2]
 
 
@@ -106,18 +107,16 @@ def test_slack_line_damper_carries_no_force_and_smoothing_converges():
     up = np.r_[0, 0, 2.0, 0, 0, 0]  # body moving up at 2 m/s: the line lengthens
     for eps in (0.0, 1e-3):
         params = {"line.stiffness": k, "line.damping": c, "line.slack_smoothing": eps}
-        for dz in (-0.5, -0.05, -1e-4):  # slack: k e + c e_dot > 0 but no force
+        for dz in (-0.5, -0.05, -1e-4):  # slack: k e + c e_dot > 0 but no force at all
             out = _evaluate(tether, np.r_[0, 0, dz, 0, 0, 0], up, zero, zero, params)
             assert out["elongation"][0] < 0 and out["elongation_rate"][0] > 0
             assert k * out["elongation"][0] + c * out["elongation_rate"][0] > 0
-            # only the smooth-max floor (k eps)^2 / (4 |k e|) of the spring term is left
-            assert out["tension"][0] <= (k * eps) ** 2 / (4 * k * abs(dz)) + 1e-12
-        # taut beyond the ramp band: the full spring + damper law
+            assert out["tension"][0] == 0.0
+        # taut beyond the ramp band: the full spring + damper law, exactly
         for dz in (2e-3, 0.1):
             out = _evaluate(tether, np.r_[0, 0, dz, 0, 0, 0], up, zero, zero, params)
             raw = k * out["elongation"][0] + c * out["elongation_rate"][0]
-            assert out["tension"][0] == pytest.approx(raw, rel=(k * eps) ** 2 / (2 * raw**2)
-                                                      + 1e-12)
+            assert out["tension"][0] == pytest.approx(raw, rel=1e-12)
     # inside the band 0 < e < eps the damper ramps in; its error vanishes with eps
     errors = []
     for eps in (1e-2, 1e-3, 1e-4):
@@ -125,8 +124,44 @@ def test_slack_line_damper_carries_no_force_and_smoothing_converges():
         out = _evaluate(tether, np.r_[0, 0, 1e-3, 0, 0, 0], up, zero, zero, params)
         raw = k * out["elongation"][0] + c * out["elongation_rate"][0]
         errors.append(abs(out["tension"][0] - raw))
-    assert errors[0] > errors[1] > errors[2]
-    assert errors[2] <= 0.5 * k * 1e-4 + 1e-9  # beyond the band: only the smooth-max error
+    assert errors[0] > 1e-3 * abs(raw)  # e = 1e-3 inside the band of eps = 1e-2
+    assert max(errors[1:]) <= 1e-9 * abs(raw)  # at and beyond the band's end: exact
+
+
+@pytest.mark.parametrize("k", [1e3, 1e6, 1e9, 1e12])
+def test_stiff_slack_line_smoothing_is_a_force_width_capped_by_the_weight(k):
+    """The force width is eps min(k, k_cap): a 1e12 N/m line is not smoothed over k eps = 1e9 N.
+
+    k_cap = 1e4 N/m here (stiffness_cap given as the System gives it: the lighter body's
+    weight over 1 m). Slack (e < 0) carries exactly nothing, however fast the damper pulls;
+    taut beyond the band the law is exact; the band error is at most 4 w / 27."""
+    cap, eps, c = 1e4, 1e-3, 1e4
+    tether = Tether("line", "a", P_A, None, X0_A + P_A + np.array([0, 0, -10.0]), stiffness=k,
+                    damping=c)
+    zero = np.zeros(6)
+    up = np.r_[0, 0, 2.0, 0, 0, 0]
+    params = {"line.stiffness": k, "line.damping": c, "line.slack_smoothing": eps}
+    width = eps * min(k, cap)
+    sa = ca.SX.sym("sa", 12)
+    psym = {name: ca.SX.sym(name) for name, *_ in tether.parameter_specs()}
+    length = tether.reference_length(X0_A, None)
+    out = tether.forces({"x0": X0_A, "position": sa[:6], "velocity": sa[6:]}, None, psym, 0.0,
+                        length, stiffness_cap=cap)
+    f = ca.Function("f", [sa, *psym.values()], [out["tension"], out["elongation"]])
+
+    def tension(dz, vel):
+        t, e = f(np.r_[0, 0, dz, 0, 0, 0, vel], *[params[n] for n in psym])
+        return float(t), float(e)
+
+    for dz in (-17.0, -1e-3, -1e-9):
+        assert tension(dz, up)[0] == 0.0
+    band = width / k  # elongation where the spring alone reaches the width
+    for dz in (2 * band, 1e-3, 0.1):
+        t, e = tension(dz, zero)
+        assert t == pytest.approx(k * e, rel=1e-9)
+    for frac in np.linspace(0.05, 0.95, 7):
+        t, e = tension(frac * band, zero)
+        assert 0.0 <= k * e - t <= 4 * width / 27 * (1 + 1e-9)
 
 
 def test_smooth_step_limits_and_derivative():
@@ -171,9 +206,12 @@ def test_smooth_max_limits():
     v, wdt = ca.SX.sym("v"), ca.SX.sym("w")
     f = ca.Function("f", [v, wdt], [smooth_max0(v, wdt)])
     assert float(f(-3.0, 0.0)) == 0.0 and float(f(3.0, 0.0)) == 3.0
-    assert float(f(0.0, 2.0)) == pytest.approx(1.0)
-    # width 0 at value 0 (a line at its natural length with exact slack): finite derivative
+    # compact support: exact outside the band [0, width], C1 inside
+    assert float(f(-1e-9, 2.0)) == 0.0 and float(f(2.0, 2.0)) == 2.0
+    assert float(f(0.0, 2.0)) == 0.0 and float(f(1.0, 2.0)) == pytest.approx(0.75)
     jac = ca.Function("j", [v, wdt], [ca.jacobian(smooth_max0(v, wdt), v)])
+    assert float(jac(0.0, 2.0)) == 0.0 and float(jac(2.0, 2.0)) == pytest.approx(1.0)
+    # width 0 at value 0 (a line at its natural length with exact slack): finite derivative
     assert np.isfinite(float(jac(0.0, 0.0)))
 
 

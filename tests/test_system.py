@@ -487,17 +487,16 @@ def test_slack_line_catching_a_falling_mass_converges_to_the_exact_max():
     delta = mass * G / k  # static stretch
     e_max = delta + np.sqrt(delta**2 + 2 * s0 * delta)  # energy: free fall s0, then the spring
     t = np.linspace(0.0, 0.8, 8001)  # past the first bottom (free fall 0.32 s + ~0.2 s)
-    errors = []
-    for eps in (1e-2, 1e-3, 1e-4, 0.0):
+    for eps in (0.3, 1e-1, 1e-2, 0.0):
         xs = _integrate(m, t, p=m.parameter_vector({"line.slack_smoothing": eps}))
-        err = abs(xs[0].min() - (-s0 - e_max))
-        errors.append(err)
-        if eps:
-            # extra work of the smooth max ~ k eps^2 ln(e_max / eps) / 2, taken up by the
-            # spring beyond its static force: shift ~ eps^2 ln(e_max/eps) / (2 (e_max - delta))
-            assert err < 2 * eps**2 * np.log(e_max / eps) / (2 * (e_max - delta))
-    assert errors[0] > errors[1] > errors[2]
-    assert errors[3] < 1e-7  # exact max(0, T): only the integrator tolerance
+        err = xs[0].min() - (-s0 - e_max)
+        # the smoothed law is below max(0, T) in the elongation band b = eps min(k, m g / 1 m)
+        # / k and does k b^2 / 12 less work there: the mass goes deeper by that work over the
+        # spring's force beyond its static one, b^2 / (12 (e_max - delta))
+        band = eps * min(k, mass * G / 1.0) / k
+        expected = -band**2 / (12 * (e_max - delta))
+        assert err == pytest.approx(expected, rel=0.02, abs=1e-8)
+    assert abs(err) < 1e-7  # exact max(0, T): only the integrator tolerance
 
 
 def test_linearisation_is_the_textbook_mass_and_stiffness():

@@ -182,6 +182,28 @@ def _param(model: Any, parameters: Mapping[str, float], name: str) -> float | No
     return float(model.p0[names.index(name)]) if name in names else None
 
 
+def _damper_power_from_tension(ds: Any, model: Any, parameters: Mapping[str, float],
+                               win: np.ndarray) -> list[float]:
+    """Mean damper power per tether (W) from tension and elongation (no damper output)."""
+    tension = ds["tether_tension"].values
+    elong = ds["tether_elongation"].values
+    damper = []
+    for j, name in enumerate(ds["tether"].values):
+        c = _param(model, parameters, f"{name}.damping")
+        k = _param(model, parameters, f"{name}.stiffness")
+        if c is None or k is None:
+            damper.append(math.nan)  # tabulated laws: no linear damper to evaluate
+            continue
+        if c <= 0.0:
+            damper.append(0.0)
+            continue
+        # taut (e > 0), tension = k e + c rate up to the slack smoothing, so the damper force
+        # is T - k e and its power (T - k e)^2 / c; slack, the damper does no work
+        force = (tension[:, j] - k * elong[:, j]) * (elong[:, j] > 0)
+        damper.append(float(np.mean((force**2 / c)[win])))
+    return damper
+
+
 def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transient: float
                     ) -> dict[str, Any]:
     """The standard sweep metrics of one run, over ``time >= transient``.
@@ -201,24 +223,12 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
         total += float(pto.sum())
     if "tether_tension" in ds:
         tension = ds["tether_tension"].values
-        elong = ds["tether_elongation"].values
-        damper = []
-        for j, name in enumerate(ds["tether"].values):
-            c = _param(model, parameters, f"{name}.damping")
-            k = _param(model, parameters, f"{name}.stiffness")
-            eps = _param(model, parameters, f"{name}.slack_smoothing") or 0.0
-            if c is None or k is None:
-                damper.append(math.nan)  # tabulated laws: no linear damper to evaluate
-                continue
-            # While taut, tension = k e + c rate (exactly, up to the slack smoothing), so the
-            # damper force is T - k e and its power (T - k e)^2 / c; slack (T below the
-            # smoothing scale k eps) the damper does no work.
-            taut = tension[:, j] > k * eps
-            if c <= 0.0:
-                damper.append(0.0)
-                continue
-            force = (tension[:, j] - k * elong[:, j]) * taut
-            damper.append(float(np.mean((force**2 / c)[win])))
+        if "tether_damper_power" in ds:
+            # the model's own output: the damper's force (gated by the slack step) times the
+            # elongation rate, right for any stiffness and smoothing
+            damper = ds["tether_damper_power"].values[win].mean(axis=0).tolist()
+        else:
+            damper = _damper_power_from_tension(ds, model, parameters, win)
         out["tether_damper_power"] = damper
         out["max_tension"] = tension[win].max(axis=0).tolist()
         total += float(np.nansum(damper))
