@@ -74,6 +74,7 @@ from floatsys.forces import (
     wind,
 )
 from floatsys.kinematics import rotation_matrix
+from floatsys.wave_checks import check_wave, excitation_band, period_limits
 
 RADIATION_MODES = ("state_space", "external", "none")
 EXCITATION_MODES = ("superposition", "irf", "none")
@@ -436,6 +437,7 @@ class System:
                              f"{radiation_fit!r}", owner=self.name, field="radiation_fit")
         self.hydro = self._link_hydro(hydro)
         self.rho, self.g = self._densities(rho, g)
+        check_wave(self.wave, self._excitation_hydro(), self.name)
         self._radiation_fit_given = radiation_fit
         self._user_forces: list[_UserForce] = []
         self._user_parameters: list[Signal] = []
@@ -692,8 +694,11 @@ class System:
             for name, value, unit, desc, lower in c.parameter_specs():
                 out.append(Signal(name, unit, desc, value, _nominal(value), lower))
         for wp in self.wave.parameters():
+            lower, upper = wp.lower, wp.upper
+            if wp.name == "wave.period":  # a regular wave: inside the excitation data
+                lower, upper = period_limits(excitation_band(self._excitation_hydro()))
             out.append(Signal(wp.name, wp.unit, wp.description, wp.value, _nominal(wp.value),
-                              wp.lower, wp.upper))
+                              lower, upper))
         out.append(Signal("wind.speed", "m/s", "wind speed", self.wind_speed,
                           _nominal(self.wind_speed), 0.0))
         out.append(Signal("wind.direction", "rad", "wind direction (0 = towards +x)",
@@ -944,6 +949,11 @@ class System:
             else:
                 f = self._excitation_irf(bld.t, labels, (float(dx), float(dy)))
             bld.forces[b.name]["excitation"] = f
+
+    def _excitation_hydro(self) -> Any:
+        """The hydro data whose excitation the wave drives (``None`` if none does)."""
+        used = self.excitation != "none" and any(b.hydro_body is not None for b in self.bodies)
+        return self.hydro if used else None
 
     def _check_direction(self, comps: Any, b_grid: np.ndarray, bld: _Build) -> None:
         """With a single heading in the data, every wave direction must be that heading."""
