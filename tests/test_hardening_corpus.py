@@ -51,7 +51,8 @@ class Case:
     name: str
     base: str  # "out" | "num" | "nc" | "h5"
     mutate: Callable[[Path], Path]  # damages the copy in place, returns the path to read
-    #: "error"; "either" (an error, or reads the same as the undamaged file); "scaled" (reads
+    #: "error"; "either" (an error, or reads the same as the undamaged file); "same" (reads the
+    #: same as the undamaged file, no error); "scaled" (reads
     #: factor x the undamaged file); "warns" (reads what the file says, with a warning that
     #: contains ``warning``)
     expect: str
@@ -379,6 +380,61 @@ def h5_negative_depth(f: Any) -> None:
     f["simulation_parameters/water_depth"][...] = -50.0
 
 
+def out_radiation_title_renamed(p: Path) -> Path:
+    """The radiation tables' titles renamed: their rows belong to no table (was A = B = 0)."""
+    _put(p, _text(p).replace("ADDED-MASS AND DAMPING", "ADDED MASS & DAMPING"))
+    return p
+
+
+def out_radiation_tables_absent(p: Path) -> Path:
+    return _lines_edit(p, lambda ls: [ln for ln in ls if "ADDED-MASS" not in ln])
+
+
+def _ulen(value: str) -> Callable[[Path], Path]:
+    def mutate(p: Path) -> Path:
+        _put(p, re.sub(r"(Length scale:\s+)\S+", lambda m: m.group(1) + value, _text(p)))
+        return p
+    mutate.__name__ = f"out_ulen_{value}"
+    return mutate
+
+
+def num_bom(p: Path) -> Path:
+    """A UTF-8 byte-order mark before the header line: reads the same."""
+    q = _num(p, ".1")
+    q.write_bytes(b"\xef\xbb\xbf" + q.read_bytes())
+    return p
+
+
+def _inf_surge_row_first(lines: list[str]) -> list[str]:
+    """Drop the header and put the A_inf surge row (PER 0, I = J = 1) first."""
+    rows = lines[1:]
+    k = next(i for i, ln in enumerate(rows)
+             if ln.split()[:3] and float(ln.split()[0]) == 0.0 and ln.split()[1:3] == ["1", "1"])
+    return [rows[k], *rows[:k], *rows[k + 1:]]
+
+
+def num_bom_no_header(p: Path) -> Path:
+    """No header, a BOM glued to the first data row, the A_inf surge one (it was dropped as a
+    header: A_inf surge 0 instead of its value)."""
+    q = _num(p, ".1")
+    text = "\n".join(_inf_surge_row_first(_text(q).split("\n")))
+    q.write_bytes(b"\xef\xbb\xbf" + text.encode("latin-1"))
+    return p
+
+
+def num_stray_character_first_row(p: Path) -> Path:
+    """No header, one stray character before the first data row: an error at line 1."""
+    def edit(lines: list[str]) -> list[str]:
+        rows = _inf_surge_row_first(lines)
+        return ["x" + rows[0].lstrip(), *rows[1:]]
+    return _num_edit(".1", edit)(p)
+
+
+def h5_wave_dir_text(f: Any) -> None:
+    del f["simulation_parameters/wave_dir"]
+    f["simulation_parameters/wave_dir"] = np.bytes_(b"0 deg")
+
+
 def h5_text_file(p: Path) -> Path:
     p.write_text("this is not an HDF5 file\n")
     return p
@@ -402,6 +458,16 @@ CASES = [
          warning="negative"),
     Case("out-gravity-garbled", "out", out_gravity_garbled, "error", line=True),
     Case("out-period-header-lost", "out", out_drop_period_header, "error", line=True),
+    Case("out-radiation-title-renamed", "out", out_radiation_title_renamed, "error",
+         line=True),
+    Case("out-radiation-tables-absent", "out", out_radiation_tables_absent, "error",
+         line=True),
+    Case("out-length-scale-zero", "out", _ulen("0.0"), "error", line=True),
+    Case("out-length-scale-negative", "out", _ulen("-1.0"), "error", line=True),
+    Case("num-bom-before-header", "num", num_bom, "same"),
+    Case("num-bom-no-header", "num", num_bom_no_header, "same"),
+    Case("num-stray-character-first-row", "num", num_stray_character_first_row, "error",
+         line=True),
     Case("num-swapped-per-abar", "num", _num_edit(".1", swap_per_abar), "error", line=True),
     Case("num-swapped-mod-pha", "num", _num_edit(".3", swap_mod_pha), "error", line=True),
     Case("num-missing-limits", "num", _num_edit(".1", drop_limits), "error"),
@@ -435,6 +501,7 @@ CASES = [
     Case("h5-duplicate-w", "h5", _h5_edit(h5_duplicate_w), "error"),
     # BEMIO's convention: depth <= 0 means infinite depth (io/bemio.py), so this reads
     Case("h5-negative-depth", "h5", _h5_edit(h5_negative_depth), "either"),
+    Case("h5-wave-dir-text", "h5", _h5_edit(h5_wave_dir_text), "error"),
     Case("h5-text-file", "h5", h5_text_file, "error"),
     Case("h5-empty", "h5", h5_empty, "error"),
 ]

@@ -7,14 +7,12 @@ from __future__ import annotations
 
 import math
 import warnings
-from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 
 import floatsys
-from floatsys.errors import FloatsysError, ModelError
+from floatsys.errors import ModelError
 from floatsys.wave_checks import WaveWarning
 
 

@@ -29,10 +29,13 @@ Row = tuple[int, list[str]]
 # Bytes that never occur in a WAMIT text file (tab, LF, FF and CR are allowed).
 _BINARY = re.compile(rb"[\x00-\x08\x0b\x0e-\x1f\x7f]")
 _NAME_OK = re.compile(r"[^A-Za-z0-9_-]+")
+_UTF8_BOM = b"\xef\xbb\xbf"
 
 
 def read_lines(path: Path) -> list[str]:
     """Read a text file as lines (LF, CRLF or both); reject binary content.
+
+    A UTF-8 byte-order mark at the start is dropped.
 
     Lines keep a trailing ``\\r`` when the file uses CRLF; ``str.split()`` and ``str.strip()``
     drop it, which is all the parsers use.
@@ -50,6 +53,8 @@ def read_lines(path: Path) -> list[str]:
         raise MissingHydroFileError("no such file", file=path) from None
     except OSError as exc:
         raise HydroFileError(f"cannot read the file: {exc.strerror or exc}", file=path) from None
+    if data.startswith(_UTF8_BOM):  # a byte-order mark is not part of the first row
+        data = data[len(_UTF8_BOM):]
     bad = _BINARY.search(data)
     if bad is not None:
         line = data.count(b"\n", 0, bad.start()) + 1

@@ -88,14 +88,20 @@ def _get(f: Any, name: str, p: Path) -> np.ndarray:
         raise HydroFileError(f"cannot read ({exc})", file=p, field=name) from exc
 
 
+def _floats(f: Any, name: str, p: Path) -> np.ndarray:
+    """A numeric dataset as floats; text, booleans or compound data are an error naming it."""
+    raw = _get(f, name, p)
+    if raw.dtype.kind not in "iuf":
+        shown = raw.ravel()[:3].tolist() if raw.size else []
+        raise HydroFileError(f"expected numbers, found {raw.dtype} data {shown!r}", file=p,
+                             field=name)
+    return raw.astype(float)
+
+
 def _scalar(f: Any, name: str, p: Path) -> float | None:
     if name not in f:
         return None
-    raw = _get(f, name, p)
-    try:
-        v = raw.astype(float).ravel()
-    except (TypeError, ValueError):
-        raise HydroFileError(f"{raw!r} is not a number", file=p, field=name) from None
+    v = _floats(f, name, p).ravel()
     if v.size != 1:
         raise HydroFileError(f"expected one value, found {v.size}", file=p, field=name)
     return float(v[0])
@@ -130,10 +136,10 @@ def _read(f: Any, p: Path, *, rho: float | None, g: float | None,
     if depth is None:
         raise HydroFileError("dataset missing from the BEMIO file", file=p,
                              field="simulation_parameters/water_depth")
-    w = _get(f, "simulation_parameters/w", p).astype(float).ravel()
+    w = _floats(f, "simulation_parameters/w", p).ravel()
     nw = w.size
     if "simulation_parameters/wave_dir" in f:
-        beta = np.radians(_get(f, "simulation_parameters/wave_dir", p).astype(float).ravel())
+        beta = np.radians(_floats(f, "simulation_parameters/wave_dir", p).ravel())
     else:
         raise HydroFileError("dataset missing from the BEMIO file", file=p,
                              field="simulation_parameters/wave_dir")
@@ -196,12 +202,12 @@ def _read(f: Any, p: Path, *, rho: float | None, g: float | None,
         for field, arr in (("cg", cog), ("cb", cob)):
             name = f"{grp}/properties/{field}"
             if name in f:
-                arr[m] = _shape(_get(f, name, p).astype(float).reshape(-1), (3,), p, name)
+                arr[m] = _shape(_floats(f, name, p).reshape(-1), (3,), p, name)
         disp_v = _scalar(f, f"{grp}/properties/disp_vol", p)
         disp[m] = np.nan if disp_v is None else disp_v
         kname = f"{hc}/radiation_damping/impulse_response_fun/K"
         if kname in f:
-            t = _get(f, f"{hc}/radiation_damping/impulse_response_fun/t", p).astype(float).ravel()
+            t = _floats(f, f"{hc}/radiation_damping/impulse_response_fun/t", p).ravel()
             k = _get(f, kname, p)
             _shape(k, (6, ncol, t.size), p, kname)
             if irf_k is None:
@@ -211,7 +217,7 @@ def _read(f: Any, p: Path, *, rho: float | None, g: float | None,
             irf_k[:, rows, cols] = np.moveaxis(k, 2, 0)
         ename = f"{hc}/excitation/impulse_response_fun/f"
         if ename in f:
-            t = _get(f, f"{hc}/excitation/impulse_response_fun/t", p).astype(float).ravel()
+            t = _floats(f, f"{hc}/excitation/impulse_response_fun/t", p).ravel()
             e = _shape(_get(f, ename, p), (6, nd, t.size), p, ename)
             if ex_k is None:
                 ex_t, ex_k = t, np.zeros((t.size, nd, n))

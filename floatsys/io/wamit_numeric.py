@@ -65,15 +65,32 @@ _F3 = ("PER", "BETA", "I", "Mod", "Pha", "Re(X)", "Im(X)")
 _FH = ("I", "J", "C")
 
 
+def _is_header(toks: list[str], path: Path) -> bool:
+    """Whether the first line is a text header; a damaged data row there is an error.
+
+    A header is text (WAMIT's " WAMIT Numeric Output -- Filename ..."): a first line that does
+    not start with a number but whose fields are mostly numbers is a data row with a stray
+    character, and dropping it as a header would lose that row silently.
+    """
+    if is_number(toks[0]):
+        return False
+    numbers = sum(is_number(t) for t in toks)
+    if 2 * numbers >= len(toks):
+        raise HydroFileError(f"the first row starts with {toks[0]!r} but {numbers} of its "
+                             f"{len(toks)} fields are numbers: a damaged data row, not a header "
+                             "(a header line is text)", file=path, line=1, field=toks[0][:20])
+    return True
+
+
 def _data_rows(path: Path) -> list[Row]:
-    """Tokenised non-blank rows; a first line that does not start with a number is a header."""
+    """Tokenised non-blank rows; a first line of text is a header (see :func:`_is_header`)."""
     lines = read_lines(path)
     rows: list[Row] = []
     for idx, line in enumerate(lines):
         toks = line.split()
         if not toks:
             continue
-        if idx == 0 and not is_number(toks[0]):
+        if idx == 0 and _is_header(toks, path):
             continue
         rows.append((idx + 1, toks))
     if not rows:

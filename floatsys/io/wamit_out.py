@@ -128,6 +128,10 @@ def parse_out_header(lines: list[str], file: Path) -> OutHeader:
             h.g = _value(s, "Gravity:", file, line)
             if "Length scale:" in s:
                 h.ulen = _value(s, "Length scale:", file, line)
+                if h.ulen <= 0:
+                    raise HydroFileError(f"length scale ULEN = {h.ulen:g} must be positive (it "
+                                         "dimensionalises every coefficient)", file=file,
+                                         line=line, field="Length scale")
         elif s.startswith("Water depth:"):
             h.water_depth = _value(s, "Water depth:", file, line, allow_inf="infinite")
             if "Water density:" in s:
@@ -312,6 +316,13 @@ def parse_out(path: Path) -> tuple[WamitCoefficients, OutHeader]:
         raise HydroFileError(f"wave period {t.period[dup]:g} s appears twice", file=path,
                              line=t.period_line[dup], field="Wave period")
     n_w = len(t.period)
+    if not t.rad:
+        # a renamed or missing title would otherwise read as A = B = 0 (no radiation at all)
+        raise HydroFileError(
+            f"none of the {n_w} 'Wave period' blocks has an 'ADDED-MASS AND DAMPING "
+            "COEFFICIENTS' table: no radiation data (the table's title is missing or renamed, "
+            "or the run computed diffraction only)",
+            file=path, line=t.period_line[0], field="ADDED-MASS")
 
     rad = rows_to_array(t.rad, _RAD_FIELDS, path)
     rad_lines = np.array([r[0] for r in t.rad], dtype=int)
