@@ -16,12 +16,13 @@ import numpy as np
 from floatsys.conventions import DOF_NAMES, ROTATIONAL_DOFS
 from floatsys.errors import ModelError
 from floatsys.kinematics import skew
-from floatsys.validation import flag
+from floatsys.validation import flag, refuse_bool
 
 HYDROSTATICS_MODES = ("formula", "matrix", "none")
 
 
 def _vector(owner: str, name: str, value: Any, n: int, *, nonnegative: bool = False) -> np.ndarray:
+    refuse_bool(owner, name, value)
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -38,6 +39,7 @@ def _vector(owner: str, name: str, value: Any, n: int, *, nonnegative: bool = Fa
 
 
 def _matrix(owner: str, name: str, value: Any, n: int) -> np.ndarray:
+    refuse_bool(owner, name, value)
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -52,6 +54,7 @@ def _matrix(owner: str, name: str, value: Any, n: int) -> np.ndarray:
 
 def _scalar(owner: str, name: str, value: Any, *, positive: bool = False,
             nonnegative: bool = False) -> float:
+    refuse_bool(owner, name, value)
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:

@@ -43,7 +43,7 @@ import numpy as np
 from floatsys.conventions import DOF_NAMES
 from floatsys.errors import ModelError
 from floatsys.kinematics import rotation_matrix
-from floatsys.validation import flag
+from floatsys.validation import flag, refuse_bool
 
 #: Attachment points farther than this from their body reference point are rejected (m).
 MAX_ATTACHMENT_DISTANCE = 1e3
@@ -53,6 +53,7 @@ SMOOTHING_REFERENCE_LENGTH = 1.0
 
 
 def _point(owner: str, name: str, value: Any) -> np.ndarray:
+    refuse_bool(owner, name, value)
     try:
         p = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -66,6 +67,7 @@ def _point(owner: str, name: str, value: Any) -> np.ndarray:
 
 
 def _table(owner: str, name: str, value: Any) -> tuple[np.ndarray, np.ndarray]:
+    refuse_bool(owner, name, value)
     try:
         x, y = (np.asarray(v, dtype=float) for v in value)
     except (TypeError, ValueError) as exc:

@@ -40,6 +40,7 @@ import xarray as xr
 from floatsys.errors import FloatsysError, ModelError
 from floatsys.results import build_results, classify_output
 from floatsys.solvers import Problem
+from floatsys.validation import refuse_bool
 
 SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "native")
 RADIATION_METHODS: tuple[str, ...] = ("state_space", "convolution")
@@ -63,6 +64,7 @@ _GRID_TOL = 1e-9
 
 
 def _positive(name: str, value: Any) -> float:
+    refuse_bool("simulate", name, value)
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -118,6 +120,7 @@ def _mapping(name: str, value: Any) -> Mapping[str, Any]:
 
 
 def _finite(field: str, key: str, value: Any) -> float:
+    refuse_bool("simulate", f"{field}[{key}]", value)
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -143,6 +146,7 @@ def _input_values(name: str, value: Any, t: np.ndarray) -> np.ndarray:
                 raise ModelError(f"callable input failed at the output times: {exc}",
                                  owner="inputs", field=name) from exc
     else:
+        refuse_bool("inputs", name, value)
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
@@ -200,6 +204,7 @@ def _initial_state(model: Any, x0: Any, ref: Callable[[], Any] | None = None) ->
     if isinstance(x0, str):
         raise ModelError("expected a mapping state -> value or a state vector, got a string",
                          owner="simulate", field="x0")
+    refuse_bool("simulate", "x0", x0)
     try:
         arr = np.asarray(x0, dtype=float).ravel()
     except (TypeError, ValueError):

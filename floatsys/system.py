@@ -74,6 +74,7 @@ from floatsys.forces import (
     wind,
 )
 from floatsys.kinematics import rotation_matrix
+from floatsys.validation import number, refuse_bool
 from floatsys.wave_checks import check_wave, excitation_band, period_limits
 
 RADIATION_MODES = ("state_space", "external", "none")
@@ -270,7 +271,8 @@ class OdeModel:
     def _vector(self, kind: str, base: np.ndarray, values: Mapping[str, float]) -> np.ndarray:
         out = np.array(base, dtype=float, copy=True)
         for name, value in values.items():
-            out[self.index(kind, name)] = float(value)
+            out[self.index(kind, name)] = number(self.__class__.__name__, name, value,
+                                                 finite=False)
         return out
 
     def parameter_vector(self, values: Mapping[str, float] | None = None, /,
@@ -456,6 +458,7 @@ class System:
     def _real(self, key: str, value: Any, *, positive: bool = False,
               nonnegative: bool = False) -> float:
         """A finite real number (ModelError naming ``key`` otherwise)."""
+        refuse_bool(self.name, key, value)
         try:
             v = float(value)
         except (TypeError, ValueError):
@@ -646,9 +649,7 @@ class System:
         -------
         Signal
         """
-        v = float(value)
-        if not math.isfinite(v):
-            raise ModelError(f"must be finite, got {value!r}", owner=name, field="value")
+        v = number(name, "value", value)
         if not name or any(s.name == name for s in self._user_parameters):
             raise ModelError("empty or duplicate parameter name", owner=name, field="name")
         sig = Signal(name, unit, description or "user parameter", v, _nominal(v), lower, upper)

@@ -23,10 +23,11 @@ import floatsys
 from floatsys.errors import FloatsysError
 
 NAN, INF = math.nan, math.inf
-POSITIVE = [NAN, INF, -1.0, 0.0, "abc"]
-NONNEG = [NAN, INF, -1.0, "abc"]
-FINITE = [NAN, INF, "abc"]
-VEC3 = [(NAN, 0.0, 0.0), (1.0, 2.0), "abc"]
+#: ``True`` is not a number (``float(True)`` is 1: a stiffness of 1 N/m, a mass of 1 kg)
+POSITIVE = [NAN, INF, -1.0, 0.0, "abc", True]
+NONNEG = [NAN, INF, -1.0, "abc", True]
+FINITE = [NAN, INF, "abc", True]
+VEC3 = [(NAN, 0.0, 0.0), (1.0, 2.0), "abc", (True, 0.0, 0.0)]
 VEC3_NONNEG = [*VEC3, (-1.0, 0.0, 0.0)]
 FLAG = ["no", 2]  # a string/number where a bool is expected: never silently truthy
 NAME = ["", "a.b", 3]
@@ -132,11 +133,12 @@ def _SIM_SYSTEM() -> Any:
 SPEC["simulate"] = (_simulate, {
     "system": ["abc", 3], "tf": POSITIVE, "dt": [*POSITIVE, 5.0, 0.3], "radiation": ["bogus"],
     "solver": ["bogus"], "rtol": POSITIVE, "atol": POSITIVE,
-    "x0": [{"nope": 1.0}, [1.0] * 7, {"b.heave": NAN}, "abc"],
+    "x0": [{"nope": 1.0}, [1.0] * 7, {"b.heave": NAN}, "abc", {"b.heave": True}],
     "parameters": [{"nope": 1.0}, {"pto.damping": "abc"}, {"pto.damping": NAN},
-                   {"pto.damping": -1.0}, "abc"],
+                   {"pto.damping": -1.0}, "abc", {"pto.damping": True}],
     "inputs": [{"nope": 1.0}, {"b.heave.force_input": "abc"},
-               {"b.heave.force_input": np.ones(3)}, {"b.heave.force_input": NAN}],
+               {"b.heave.force_input": np.ones(3)}, {"b.heave.force_input": NAN},
+               {"b.heave.force_input": True}],
     "outputs": ["bogus", ["nope"]], "kernel_length": [-1.0],
     "solver_options": [{"nope": 1}, "abc"],
 }, {"progress": DISPLAY_ONLY})
@@ -150,7 +152,8 @@ def _sweep(**kw: Any) -> Any:
 
 SPEC["sweep"] = (_sweep, {
     "system_or_model": [3, "no_such_model"], "grid": [{}, {"pto.damping": [NAN]},
-                                                      {"nope": [1.0]}, "abc"],
+                                                      {"nope": [1.0]}, "abc",
+                                                      {"pto.damping": [True, 2.0]}],
     "seeds": [0, -1, [1, 1], "abc", 2], "tf": POSITIVE, "dt": POSITIVE,
     "solver": ["bogus"], "radiation": ["bogus"], "metrics": ["bogus"],
     "scheduler": ["bogus", 3], "out": [NOT_A_DIR / "x.nc"], "resume": [True],

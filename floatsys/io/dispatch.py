@@ -8,7 +8,8 @@ from typing import Any
 
 import xarray as xr
 
-from floatsys.errors import HydroFileError, MissingHydroFileError
+from floatsys.errors import HydroFileError, MissingHydroFileError, ModelError
+from floatsys.validation import number
 
 #: Endings of the files of a WAMIT numeric set.
 WAMIT_NUMERIC_SUFFIXES = (".1", ".3", ".3fk", ".3sc", ".hst")
@@ -50,7 +51,12 @@ def read_hydro(
         Neither the file nor the caller gives rho.
     HydroFileError
         Unknown format, truncated or corrupted file; the message names file, line and field.
+    ModelError
+        ``rho`` or ``g`` not a positive finite number (a bool is not a number).
     """
+    for key, value in (("rho", rho), ("g", g)):
+        if value is not None and not number("read_hydro", key, value) > 0:
+            raise ModelError(f"must be positive, got {value!r}", owner="read_hydro", field=key)
     p = Path(path)
     name = p.name.lower()
     if name.endswith(".out") or name.endswith(".out.wamit"):

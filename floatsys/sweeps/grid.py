@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from floatsys.errors import SweepError
+from floatsys.validation import has_bool
 
 #: alias -> (system parameter, factor applied to the grid value)
 ALIASES: dict[str, tuple[str, float]] = {
@@ -116,6 +117,9 @@ def normalise_grid(grid: Mapping[str, Any]) -> dict[str, np.ndarray]:
         if isinstance(values, str):
             arr = np.asarray(parse_values(key, values))
         else:
+            if has_bool(values):
+                raise SweepError(f"grid {key}: values must be numbers, got the boolean(s) "
+                                 f"{values!r}")
             try:
                 arr = np.atleast_1d(np.asarray(values, dtype=float))
             except (TypeError, ValueError):
