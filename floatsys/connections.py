@@ -133,7 +133,8 @@ def smooth_max0(value: Any, width: Any) -> Any:
     ``fmax(0, value)``.
     """
     s = ca.fmin(ca.fmax(value / ca.fmax(width, 1e-300), 0), 1)
-    return ca.if_else(width > 0, value * s * (2 - s), ca.fmax(value, 0))
+    # the outer fmax turns the -0.0 of a negative value times s = 0 into 0.0
+    return ca.if_else(width > 0, ca.fmax(value * s * (2 - s), 0), ca.fmax(value, 0))
 
 
 def smoothing_stiffness_cap(masses: Sequence[float], g: float) -> float:

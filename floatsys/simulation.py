@@ -37,6 +37,7 @@ import casadi as ca
 import numpy as np
 import xarray as xr
 
+from floatsys import preflight
 from floatsys.errors import FloatsysError, ModelError
 from floatsys.results import build_results, classify_output
 from floatsys.solvers import Problem
@@ -75,15 +76,15 @@ def _positive(name: str, value: Any) -> float:
     return v
 
 
-def time_grid(tf: float, dt: float) -> np.ndarray:
-    """Uniform output grid ``0, dt, ..., tf``; ``tf`` must be a whole number of steps.
+def grid_steps(tf: float, dt: float) -> tuple[int, float]:
+    """Number of output steps and the step (s) of the grid ``0, dt, ..., tf`` (no allocation).
 
     Parameters
     ----------
     tf
         End time (s), > 0.
     dt
-        Output step (s), 0 < dt <= tf.
+        Output step (s), 0 < dt <= tf; ``tf`` must be a whole number of steps.
     """
     tf = _positive("tf", tf)
     dt = _positive("dt", dt)
@@ -94,7 +95,42 @@ def time_grid(tf: float, dt: float) -> np.ndarray:
     if abs(n * dt - tf) > _GRID_TOL * max(tf, 1.0) + 1e-12:
         raise ModelError(f"tf = {tf:g} s is not a whole number of steps dt = {dt:g} s "
                          f"({tf / dt:.6g} steps)", owner="simulate", field="tf")
+    return n, dt
+
+
+def time_grid(tf: float, dt: float) -> np.ndarray:
+    """Uniform output grid ``0, dt, ..., tf``; ``tf`` must be a whole number of steps.
+
+    Parameters
+    ----------
+    tf
+        End time (s), > 0.
+    dt
+        Output step (s), 0 < dt <= tf.
+    """
+    n, dt = grid_steps(tf, dt)
     return dt * np.arange(n + 1)
+
+
+def _preflight(system: Any, n_steps: int, dt: float, solver: str, n_outputs: int,
+               n_inputs: int, opts: Mapping[str, Any], table: bool) -> None:
+    """Refuse a run that cannot fit in memory or time (:mod:`floatsys.preflight`)."""
+    substeps = opts.get("substeps", 1)
+    estimate = preflight.estimate_run(
+        system, n_steps, dt, solver=solver, n_outputs=n_outputs, n_inputs=n_inputs,
+        substeps=substeps if isinstance(substeps, int) and substeps > 0 else 1, table=table)
+    preflight.check_run(estimate)
+
+
+def _output_rows_hint(system: Any, outputs: Any) -> int:
+    """A lower bound of the output rows before the model is built (positions, velocities,
+    accelerations and eta, or the outputs named)."""
+    if not isinstance(outputs, str):
+        try:
+            return max(len(outputs), 1)
+        except TypeError:
+            return 1
+    return 3 * len(getattr(system, "dofs", ())) + 1
 
 
 def _names(signals: Sequence[Any]) -> list[str]:
@@ -399,22 +435,24 @@ def simulate(
     if not callable(getattr(system, "model", None)):
         raise ModelError(f"expected a floatsys.System, got {type(system).__name__}",
                          owner="simulate", field="system")
-    t = time_grid(tf, dt)
-    dt = float(t[1] - t[0])
+    n_steps, dt = grid_steps(tf, dt)
     rtol = _positive("rtol", rtol)
     atol = _positive("atol", atol)
     opts = dict(_mapping("solver_options", solver_options))
+    params = _mapping("parameters", parameters)
+    n_comp = _wave_components(system)
+    tabulated = n_comp >= TABLE_MIN_COMPONENTS and not any(str(k).startswith("wave.")
+                                                           for k in params)
+    _preflight(system, n_steps, dt, solver, _output_rows_hint(system, outputs), 0, opts,
+               tabulated and solver != "native")
+    t = dt * np.arange(n_steps + 1)
 
     if solver == "native":
         return _simulate_native(system, t, radiation=radiation, x0=x0, parameters=parameters,
                                 inputs=inputs, outputs=outputs, opts=opts, wall0=wall0)
     # the wave terms are tabulated in time unless the run changes a wave parameter (the
     # tabulated model has them at their defaults)
-    params = _mapping("parameters", parameters)
-    table = None
-    n_comp = _wave_components(system)
-    if n_comp >= TABLE_MIN_COMPONENTS and not any(str(k).startswith("wave.") for k in params):
-        table = float(t[-1])
+    table = float(t[-1]) if tabulated else None
     model = _model(system, "external" if radiation == "convolution" else "state_space", table)
     ref = (lambda: _model(system, "state_space", table)) if radiation == "convolution" else None
     u = input_matrix(model, t, inputs)
@@ -423,6 +461,7 @@ def simulate(
                       p=_parameter_vector(model, parameters), varying_inputs=varying,
                       progress=progress)
     rows = select_outputs(model, outputs)
+    _preflight(system, n_steps, dt, solver, len(rows), u.shape[0], opts, False)
     model = _Specialised(model, problem.p)
     evaluator = _OutputEvaluator(model, rows, problem)
     wall_build = _time.perf_counter()

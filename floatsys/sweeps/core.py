@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from floatsys import preflight
 from floatsys.errors import FloatsysError, SimulationError, SweepError
 from floatsys.sweeps import grid as grid_mod
 from floatsys.sweeps import power, store, worker
@@ -374,10 +375,10 @@ def sweep(
         Bad ``tf``/``dt``/solver options (as :func:`floatsys.simulate`).
     """
     from floatsys.models_loader import run_settings
-    from floatsys.simulation import RADIATION_METHODS, SOLVERS, time_grid
+    from floatsys.simulation import RADIATION_METHODS, SOLVERS, grid_steps
 
-    t = time_grid(tf, dt)
-    tf, dt = float(t[-1]), float(t[1] - t[0])
+    n_steps, dt = grid_steps(tf, dt)  # no grid allocated: each task's simulate checks its size
+    tf = n_steps * dt
     g = grid_mod.normalise_grid(grid)
     seed_list = _seeds(seeds)
     if radiation not in RADIATION_METHODS:
@@ -437,6 +438,8 @@ def sweep(
         solver_options=tuple(sorted((solver_options or {}).items())))
 
     _dry_run(probe, model, settings)
+    preflight.check_run(preflight.estimate_run(probe, n_steps, dt, solver=solver, n_outputs=len(
+        worker.needed_outputs(model))), owner="sweep")  # each task must fit
 
     out_path = None if out is None else Path(out)
     manifest = {
