@@ -16,7 +16,7 @@ import numpy as np
 from floatsys.conventions import DOF_NAMES, ROTATIONAL_DOFS
 from floatsys.errors import ModelError
 from floatsys.kinematics import skew
-from floatsys.validation import flag, refuse_bool
+from floatsys.validation import check_name_text, flag, refuse_bool
 
 HYDROSTATICS_MODES = ("formula", "matrix", "none")
 
@@ -154,6 +154,7 @@ class Body:
 
     def __post_init__(self) -> None:
         name = self.name
+        check_name_text("body", name)
         if not isinstance(name, str) or not name or "." in name or not all(
             c.isalnum() or c in "_-" for c in name
         ):

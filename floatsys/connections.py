@@ -43,7 +43,7 @@ import numpy as np
 from floatsys.conventions import DOF_NAMES
 from floatsys.errors import ModelError
 from floatsys.kinematics import rotation_matrix
-from floatsys.validation import flag, refuse_bool
+from floatsys.validation import check_name_text, flag, refuse_bool
 
 #: Attachment points farther than this from their body reference point are rejected (m).
 MAX_ATTACHMENT_DISTANCE = 1e3
@@ -195,6 +195,7 @@ class Tether:
 
     def __post_init__(self) -> None:
         n = self.name
+        check_name_text("tether", n)
         if not isinstance(n, str) or not n or "." in n:
             raise ModelError(f"tether name must be a non-empty string without dots, got {n!r}",
                              owner=str(n), field="name")
@@ -410,6 +411,7 @@ class LinearPTO:
 
     def __post_init__(self) -> None:
         n = self.name
+        check_name_text("PTO", n)
         if not isinstance(n, str) or not n or "." in n:
             raise ModelError(f"PTO name must be a non-empty string without dots, got {n!r}",
                              owner=str(n), field="name")

@@ -278,3 +278,49 @@ def check_output_path(path: Any, flag: str, *, directory: bool = False, plot: bo
         raise fail(f"only {_size(free)} free in {place}, the output needs about "
                    f"{_size(need_bytes)}")
     return p
+
+
+#: Output arguments of the commands: keyword -> (flag, kind).
+_OUTPUT_FLAGS = {
+    "out": ("--out", "file"), "plot": ("--plot", "plot"),
+    "capture_width_plot": ("--capture-width-plot", "plot"), "ss": ("--ss", "file"),
+    "build_dir": ("--build-dir", "folder"), "out_dir": ("--out", "folder"),
+}
+
+
+def check_outputs(command: str, **paths: Any) -> None:
+    """:func:`check_output_path` for each output a command was given (``None``: not given).
+
+    Parameters
+    ----------
+    command
+        The command (``"run"``, ``"sweep"``...), for the message.
+    **paths
+        ``out``, ``plot``, ``capture_width_plot``, ``ss`` (files), ``build_dir``, ``out_dir``
+        (folders).
+    """
+    for key, value in paths.items():
+        if value is None or value == "":
+            continue
+        flag, kind = _OUTPUT_FLAGS[key]
+        check_output_path(value, flag, directory=kind == "folder", plot=kind == "plot",
+                          owner=command)
+
+
+def current_umask() -> int:
+    """The process umask (read without changing it where Linux tells it in /proc)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)  # no /proc: the classic read-and-restore
+    os.umask(mask)
+    return mask
+
+
+def honour_umask(fd: int) -> None:
+    """Give a file made by :func:`tempfile.mkstemp` (always 0600) the mode ``open`` would:
+    ``0o666 & ~umask``, so results written atomically are as readable as any other file."""
+    os.fchmod(fd, 0o666 & ~current_umask())

@@ -34,6 +34,7 @@ import xarray as xr
 
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, DOF_POSITION_UNITS
 from floatsys.errors import FloatsysError, MissingResultsFileError, ResultsFileError
+from floatsys.preflight import honour_umask
 
 #: Per-DOF motion outputs: output suffix -> results variable.
 _MOTION_SUFFIX = {"": "position", "_velocity": "velocity", "_acceleration": "acceleration"}
@@ -242,6 +243,7 @@ def save_results(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
         raise ResultsFileError(f"{path}: cannot write in {path.parent}: {exc}") from exc
+    honour_umask(fd)
     os.close(fd)
     try:
         ds.to_netcdf(tmp)

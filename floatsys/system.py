@@ -74,7 +74,7 @@ from floatsys.forces import (
     wind,
 )
 from floatsys.kinematics import rotation_matrix
-from floatsys.validation import number, refuse_bool
+from floatsys.validation import check_name_text, number, refuse_bool
 from floatsys.wave_checks import check_wave, excitation_band, period_limits
 
 RADIATION_MODES = ("state_space", "external", "none")
@@ -365,6 +365,7 @@ class System:
                  coupling: bool = True, excitation_horizon: float = 3600.0,
                  excitation_dt: float = 0.05, excitation_irf_window: float = 60.0,
                  name: str = "system") -> None:
+        check_name_text("system", name)
         if not isinstance(name, str) or not name.strip():
             raise ModelError(f"must be a non-empty string, got {name!r}", owner="System",
                              field="name")
@@ -649,6 +650,8 @@ class System:
         -------
         Signal
         """
+        for text, what in ((name, "name"), (unit, "unit"), (description, "description")):
+            check_name_text("parameter", text, what)
         v = number(name, "value", value)
         if not name or any(s.name == name for s in self._user_parameters):
             raise ModelError("empty or duplicate parameter name", owner=name, field="name")
@@ -669,6 +672,7 @@ class System:
             ``fn(ctx) -> {body_name: 6-vector}`` (CasADi expressions of ``ctx``, N and N m,
             global axes about the body reference point); see :class:`ForceContext`.
         """
+        check_name_text("user force", name)
         if not name or "." in name or any(f.name == name for f in self._user_forces):
             raise ModelError("user force names must be unique, non-empty, without dots",
                              owner=str(name), field="name")

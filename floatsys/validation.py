@@ -85,3 +85,35 @@ def number(owner: str, name: str, value: Any, *, finite: bool = True) -> float:
     if finite and not np.isfinite(v):
         raise ModelError(f"must be finite, got {value!r}", owner=owner, field=name)
     return v
+
+
+def check_name_text(kind: str, value: Any, field: str = "name") -> None:
+    """Refuse a name with control, format or unassigned characters (NUL, newline, U+FFFF...).
+
+    Names become FMU variable names in modelDescription.xml, NetCDF coordinates and file
+    names; XML 1.0 cannot carry most control characters at all.
+
+    Parameters
+    ----------
+    kind
+        What is named (``"tether"``, ``"PTO"``...), for the message.
+    value
+        The name given (non-strings are left to the caller's own check).
+    field
+        The field holding the text (``"name"``, ``"unit"``, ``"description"``).
+
+    Raises
+    ------
+    ModelError
+        Naming the field ``name`` and the first offending character.
+    """
+    if not isinstance(value, str):
+        return
+    import unicodedata
+
+    for i, ch in enumerate(value):
+        if unicodedata.category(ch).startswith("C"):
+            raise ModelError(f"{kind} {field} {value!r} holds the control character "
+                             f"U+{ord(ch):04X} at position {i}: names go into the FMU's "
+                             "modelDescription.xml and the results files", owner=kind,
+                             field=field)

@@ -10,6 +10,8 @@ import shlex
 import sys
 from pathlib import Path
 
+from floatsys.preflight import check_outputs
+
 #: Output of ``floatsys bem`` without ``--out``.
 DEFAULT_OUT = Path("wamit_results") / "buoy"
 
@@ -46,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
 
     from floatsys.bem import omega_grid, run_buoy_bem, write_buoy_results
 
+    check_outputs("bem", out_dir=args.out)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if args.coarse:
         resolution, omegas = 32, omega_grid(0.5, 3.5, 4)

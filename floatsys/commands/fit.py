@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from floatsys.preflight import check_outputs
+
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register the ``fit`` sub-command and return its parser."""
@@ -42,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.hydro.prony import fit_radiation
     from floatsys.io.dispatch import read_hydro
 
+    check_outputs("fit", ss=args.ss, plot=args.plot)
     hydro = read_hydro(args.file, rho=args.rho, g=args.g)
     given = {"tolerance": args.tolerance, "max_order": args.max_order,
              "skip_threshold": args.skip_threshold}

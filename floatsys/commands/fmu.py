@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from floatsys.errors import FMUError
+from floatsys.preflight import check_outputs
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.fmu.validate import fmutool_available, validate
     from floatsys.models_loader import load_model
 
+    check_outputs("fmu", out=args.out, build_dir=args.build_dir)
     module = load_model(args.model)
     system = module.build(**_build_kwargs(module.build, args))
     t0 = time.perf_counter()

@@ -6,6 +6,8 @@ import argparse
 import math
 from typing import Any
 
+from floatsys.preflight import check_outputs
+
 KINDS = ("constant", "time_varying", "reactive")
 #: Default horizon, in wave periods.
 DEFAULT_PERIODS = 5
@@ -85,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.models_loader import load_model
     from floatsys.ocp import OptimalDamping, ReactiveControl, solve
 
+    check_outputs("ocp", out=args.out)
     overrides = {k: v for k, v in (("period", args.period), ("height", args.height))
                  if v is not None}
     system = load_model(args.model).build(**overrides)

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from floatsys.errors import ModelError
+from floatsys.preflight import check_outputs
 
 DEFAULT_MODEL = "two_body"
 #: Runs longer than this many output steps show a progress bar.
@@ -108,10 +109,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.simulation import simulate
 
     wall0 = time.perf_counter()
-    for flag, target in (("--out", args.out), ("--plot", args.plot)):
-        if target is not None and not Path(target).parent.is_dir():
-            raise ModelError(f"{flag} {target}: {Path(target).parent} is not a directory",
-                             owner="run", field=flag.lstrip("-"))
+    check_outputs("run", out=args.out, plot=args.plot)
     module = load_model(args.model)
     system = module.build(**_build_kwargs(module.build, args))
     run_defaults = getattr(module, "RUN_DEFAULTS", {})

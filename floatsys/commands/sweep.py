@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from floatsys.errors import SweepError
+from floatsys.preflight import check_outputs
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -77,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
             raise SweepError(f"--{flag}: must be finite, got {v}")
+    check_outputs("sweep", out=args.out, plot=args.plot, capture_width_plot=args.capture_width_plot)
     grid = parse_grid_specs(args.grid)
     overrides = {} if args.wave is None else {"wave": args.wave}
     ds = sweep(args.model, grid, seeds=args.seeds, tf=args.tf, dt=args.dt, solver=args.solver,

@@ -24,11 +24,13 @@ import numpy as np
 import xarray as xr
 
 from floatsys.errors import SweepError
+from floatsys.preflight import honour_umask
 
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    honour_umask(fd)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
