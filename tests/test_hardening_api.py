@@ -30,7 +30,7 @@ FINITE = [NAN, INF, "abc", True]
 VEC3 = [(NAN, 0.0, 0.0), (1.0, 2.0), "abc", (True, 0.0, 0.0)]
 VEC3_NONNEG = [*VEC3, (-1.0, 0.0, 0.0)]
 FLAG = ["no", 2]  # a string/number where a bool is expected: never silently truthy
-NAME = ["", "a.b", 3]
+NAME = ["", "a.b", 3, "a\x00b", "line\nbreak"]  # control characters break the FMU's XML
 CHECKED_BY_SYSTEM = "a connection's body names are checked against the bodies by System"
 DISPLAY_ONLY = "a display switch: any truthy value shows the progress bar"
 
@@ -112,7 +112,8 @@ SPEC: dict[str, tuple[Callable[..., Any], dict[str, list[Any]], dict[str, str]]]
                             "body_b")],
         "g": POSITIVE, "rho_air": NONNEG, "wind_speed": FINITE, "wind_direction": FINITE,
         "excitation": ["bogus"], "coupling": FLAG, "excitation_horizon": POSITIVE,
-        "excitation_dt": POSITIVE, "excitation_irf_window": POSITIVE, "name": ["", 3],
+        "excitation_dt": POSITIVE, "excitation_irf_window": POSITIVE,
+        "name": ["", 3, "sys\x00"],
     }, {}),
 }
 
@@ -290,6 +291,7 @@ CLI_CASES = [
     ("run", ["--height", "-1"], "height"), ("run", ["--period", "0"], "period"),
     ("run", ["--out", "/etc/hostname/r.nc"], "r.nc"), ("run", ["--Hs", "2"], "Hs"),
     ("run", ["--solver", "bogus"], "--solver"),
+    ("run", ["--plot", "{tmp}/motions.bogus"], "--plot"), ("run", ["--tf", "1e9"], "tf"),
     ("sweep", ["--grid", "pto.damping=abc", "--tf", "2", "--dt", "0.1"], "pto.damping"),
     ("sweep", ["--grid", "nope=1", "--tf", "2", "--dt", "0.1"], "nope"),
     ("sweep", ["--grid", "pto.damping=1", "--tf", "nan", "--dt", "0.1"], "tf"),
