@@ -27,6 +27,9 @@ from tests.conftest import OES_SPHERE_OUT, shared_file
 
 MASS = 261.8e3
 AMPLITUDE = 1.0
+#: Linear theory is checked against itself: a 2 m wave of 2.5 s is steeper than breaking, which
+#: the system rightly warns about, and which does not matter to the RAO identity.
+pytestmark = pytest.mark.filterwarnings("ignore::floatsys.wave_checks.WaveWarning")
 #: on the data's 0.05 rad/s grid, close to the OES Task 10 regular-wave periods (3 .. 10.5 s)
 OMEGAS = (0.6, 0.8, 1.05, 1.25, 1.6, 2.1)
 
