@@ -39,7 +39,7 @@ import xarray as xr
 
 from floatsys import preflight
 from floatsys.errors import FloatsysError, ModelError
-from floatsys.results import build_results, classify_output
+from floatsys.results import build_results, classify_output, describe_inputs
 from floatsys.solvers import Problem
 from floatsys.validation import refuse_bool
 
@@ -524,8 +524,15 @@ def simulate(
     if opts:
         attrs["solver_options"] = repr(opts)
     attrs["stats"] = dict(problem.stats)
-    return build_results(t, names, [model.outputs[i].unit for i in rows], evaluator.values,
-                         attrs)
+    ds = build_results(t, names, [model.outputs[i].unit for i in rows], evaluator.values, attrs)
+    return _describe(ds, system, model, problem.p)
+
+
+def _describe(ds: xr.Dataset, system: Any, model: Any, p: np.ndarray) -> xr.Dataset:
+    """The run's inputs (wave, parameters, x0, hydro source, fit size) into its results."""
+    return describe_inputs(ds, system, {s.name: float(v) for s, v in zip(model.parameters, p,
+                                                                          strict=True)},
+                           {s.name: s.unit for s in model.parameters})
 
 
 #: Compiled cores by system (built once per system, see ``solver="native"``).
@@ -600,7 +607,8 @@ def _simulate_native(system: Any, t: np.ndarray, *, radiation: str, x0: Any, par
     }
     if opts:
         attrs["solver_options"] = repr(opts)
-    return build_results(t, names, [model.outputs[i].unit for i in rows], y, attrs)
+    return _describe(build_results(t, names, [model.outputs[i].unit for i in rows], y, attrs),
+                     system, model, p)
 
 
 def _wave_components(system: Any) -> int:

@@ -58,7 +58,7 @@ from floatsys.connections import (
     smoothing_stiffness_cap,
 )
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, DOF_POSITION_UNITS
-from floatsys.errors import ModelError
+from floatsys.errors import ModelError, ModelWarning
 from floatsys.forces import (
     TABLE_TOLERANCE,
     buoyancy_force,
@@ -636,7 +636,7 @@ class System:
         if body.hydrostatics == "matrix" and body.displacement == 0:
             warnings.warn(f"{body.name}: no displaced volume (Body.displacement = 0, none in the "
                           "hydro data): the constant buoyancy is set to balance the weight at "
-                          "the reference position (rho V = m)", stacklevel=4)
+                          "the reference position (rho V = m)", ModelWarning, stacklevel=4)
             return buoyancy_force(body, self.rho, self.g, volume=body.mass / self.rho)
         return buoyancy_force(body, self.rho, self.g)
 
@@ -775,6 +775,13 @@ class System:
             fit = fit.restrict(list(memory_dofs))
         self._fit_cache = _Radiation(fit, fit.A, fit.B, fit.C)
         return self._fit_cache
+
+    @property
+    def fitted_radiation(self) -> Any:
+        """The radiation state space the state-space model uses (a
+        :class:`~floatsys.hydro.statespace.RadiationFit`), or ``None`` before that model is
+        built or when no DOF has radiation memory."""
+        return None if self._fit_cache is None else self._fit_cache.fit
 
     # ------------------------------------------------------------------ model
     def model(self, radiation: str = "state_space", *,

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from floatsys.errors import SweepError
+from floatsys.errors import FloatsysWarning, SweepError
 from floatsys.preflight import honour_umask
 
 #: Schema of the metrics: name -> (extra dimension or None, its labels, unit, description).
@@ -36,7 +36,7 @@ Schema = Mapping[str, tuple[str | None, list[str], str, str]]
 _SHOWN = 5
 
 
-class SweepWarning(UserWarning):
+class SweepWarning(FloatsysWarning):
     """Saved sweep records that were ignored on resume (their tasks run again)."""
 
 
