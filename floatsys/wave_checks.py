@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from floatsys.errors import ModelError
+from floatsys.errors import FloatsysWarning, ModelError
 
 #: Steepness H / L beyond which a wave breaks (Michell 1893).
 BREAKING_STEEPNESS = 1.0 / 7.0
@@ -28,7 +28,7 @@ BREAKING_STEEPNESS = 1.0 / 7.0
 BREAKING_DEPTH_RATIO = 0.78
 
 
-class WaveWarning(UserWarning):
+class WaveWarning(FloatsysWarning):
     """A wave outside the range where linear theory describes it (e.g. beyond breaking)."""
 
 
