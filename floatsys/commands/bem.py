@@ -17,6 +17,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from floatsys.preflight import check_outputs
+
 #: Output of ``floatsys bem`` without ``--out`` (not the tracked ``wamit_results/buoy``).
 DEFAULT_OUT = Path("bem_results") / "buoy"
 #: Files a run writes into ``--out``.
@@ -81,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the BEM, write the files, print what was written."""
     if not args.mesh_study:
         check_out(args.out, args.force)
+        check_outputs("bem", out_dir=args.out)
     try:
         import capytaine
     except ImportError as exc:

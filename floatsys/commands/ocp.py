@@ -7,6 +7,7 @@ import math
 from typing import Any
 
 from floatsys.commands.options import add_model_options, model_build_kwargs
+from floatsys.preflight import check_outputs
 
 KINDS = ("constant", "time_varying", "reactive")
 #: Default horizon, in wave periods.
@@ -90,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.models_loader import load_model
     from floatsys.ocp import OptimalDamping, ReactiveControl, solve
 
+    check_outputs("ocp", out=args.out)
     module = load_model(args.model)
     system = module.build(**model_build_kwargs(module.build, args, owner="ocp"))
     model = system.model("state_space")

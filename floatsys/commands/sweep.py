@@ -10,6 +10,7 @@ from typing import Any
 from floatsys.commands import options
 from floatsys.commands.options import add_model_options, add_run_options, model_build_kwargs
 from floatsys.errors import SweepError
+from floatsys.preflight import check_outputs
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -76,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
             raise SweepError(f"--{flag}: must be finite, got {v}")
+    check_outputs("sweep", out=args.out, plot=args.plot, capture_width_plot=args.capture_width_plot)
     grid = parse_grid_specs(args.grid)
     module = load_model(args.model)
     overrides = model_build_kwargs(module.build, args, owner="sweep")
