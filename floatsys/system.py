@@ -51,9 +51,14 @@ import casadi as ca
 import numpy as np
 
 from floatsys.bodies import Body
-from floatsys.connections import LinearPTO, Tether, check_connection_bodies
+from floatsys.connections import (
+    LinearPTO,
+    Tether,
+    check_connection_bodies,
+    smoothing_stiffness_cap,
+)
 from floatsys.conventions import DOF_FORCE_UNITS, DOF_NAMES, DOF_POSITION_UNITS
-from floatsys.errors import ModelError
+from floatsys.errors import ModelError, ModelWarning
 from floatsys.forces import (
     TABLE_TOLERANCE,
     buoyancy_force,
@@ -69,6 +74,8 @@ from floatsys.forces import (
     wind,
 )
 from floatsys.kinematics import rotation_matrix
+from floatsys.validation import check_name_text, number, refuse_bool
+from floatsys.wave_checks import check_wave, excitation_band, period_limits
 
 RADIATION_MODES = ("state_space", "external", "none")
 EXCITATION_MODES = ("superposition", "irf", "none")
@@ -264,7 +271,8 @@ class OdeModel:
     def _vector(self, kind: str, base: np.ndarray, values: Mapping[str, float]) -> np.ndarray:
         out = np.array(base, dtype=float, copy=True)
         for name, value in values.items():
-            out[self.index(kind, name)] = float(value)
+            out[self.index(kind, name)] = number(self.__class__.__name__, name, value,
+                                                 finite=False)
         return out
 
     def parameter_vector(self, values: Mapping[str, float] | None = None, /,
@@ -357,6 +365,7 @@ class System:
                  coupling: bool = True, excitation_horizon: float = 3600.0,
                  excitation_dt: float = 0.05, excitation_irf_window: float = 60.0,
                  name: str = "system") -> None:
+        check_name_text("system", name)
         if not isinstance(name, str) or not name.strip():
             raise ModelError(f"must be a non-empty string, got {name!r}", owner="System",
                              field="name")
@@ -431,6 +440,7 @@ class System:
                              f"{radiation_fit!r}", owner=self.name, field="radiation_fit")
         self.hydro = self._link_hydro(hydro)
         self.rho, self.g = self._densities(rho, g)
+        check_wave(self.wave, self._excitation_hydro(), self.name)
         self._radiation_fit_given = radiation_fit
         self._user_forces: list[_UserForce] = []
         self._user_parameters: list[Signal] = []
@@ -449,6 +459,7 @@ class System:
     def _real(self, key: str, value: Any, *, positive: bool = False,
               nonnegative: bool = False) -> float:
         """A finite real number (ModelError naming ``key`` otherwise)."""
+        refuse_bool(self.name, key, value)
         try:
             v = float(value)
         except (TypeError, ValueError):
@@ -625,7 +636,7 @@ class System:
         if body.hydrostatics == "matrix" and body.displacement == 0:
             warnings.warn(f"{body.name}: no displaced volume (Body.displacement = 0, none in the "
                           "hydro data): the constant buoyancy is set to balance the weight at "
-                          "the reference position (rho V = m)", stacklevel=4)
+                          "the reference position (rho V = m)", ModelWarning, stacklevel=4)
             return buoyancy_force(body, self.rho, self.g, volume=body.mass / self.rho)
         return buoyancy_force(body, self.rho, self.g)
 
@@ -639,9 +650,9 @@ class System:
         -------
         Signal
         """
-        v = float(value)
-        if not math.isfinite(v):
-            raise ModelError(f"must be finite, got {value!r}", owner=name, field="value")
+        for text, what in ((name, "name"), (unit, "unit"), (description, "description")):
+            check_name_text("parameter", text, what)
+        v = number(name, "value", value)
         if not name or any(s.name == name for s in self._user_parameters):
             raise ModelError("empty or duplicate parameter name", owner=name, field="name")
         sig = Signal(name, unit, description or "user parameter", v, _nominal(v), lower, upper)
@@ -661,6 +672,7 @@ class System:
             ``fn(ctx) -> {body_name: 6-vector}`` (CasADi expressions of ``ctx``, N and N m,
             global axes about the body reference point); see :class:`ForceContext`.
         """
+        check_name_text("user force", name)
         if not name or "." in name or any(f.name == name for f in self._user_forces):
             raise ModelError("user force names must be unique, non-empty, without dots",
                              owner=str(name), field="name")
@@ -687,8 +699,11 @@ class System:
             for name, value, unit, desc, lower in c.parameter_specs():
                 out.append(Signal(name, unit, desc, value, _nominal(value), lower))
         for wp in self.wave.parameters():
+            lower, upper = wp.lower, wp.upper
+            if wp.name == "wave.period":  # a regular wave: inside the excitation data
+                lower, upper = period_limits(excitation_band(self._excitation_hydro()))
             out.append(Signal(wp.name, wp.unit, wp.description, wp.value, _nominal(wp.value),
-                              wp.lower, wp.upper))
+                              lower, upper))
         out.append(Signal("wind.speed", "m/s", "wind speed", self.wind_speed,
                           _nominal(self.wind_speed), 0.0))
         out.append(Signal("wind.direction", "rad", "wind direction (0 = towards +x)",
@@ -760,6 +775,13 @@ class System:
             fit = fit.restrict(list(memory_dofs))
         self._fit_cache = _Radiation(fit, fit.A, fit.B, fit.C)
         return self._fit_cache
+
+    @property
+    def fitted_radiation(self) -> Any:
+        """The radiation state space the state-space model uses (a
+        :class:`~floatsys.hydro.statespace.RadiationFit`), or ``None`` before that model is
+        built or when no DOF has radiation memory."""
+        return None if self._fit_cache is None else self._fit_cache.fit
 
     # ------------------------------------------------------------------ model
     def model(self, radiation: str = "state_space", *,
@@ -940,6 +962,11 @@ class System:
                 f = self._excitation_irf(bld.t, labels, (float(dx), float(dy)))
             bld.forces[b.name]["excitation"] = f
 
+    def _excitation_hydro(self) -> Any:
+        """The hydro data whose excitation the wave drives (``None`` if none does)."""
+        used = self.excitation != "none" and any(b.hydro_body is not None for b in self.bodies)
+        return self.hydro if used else None
+
     def _check_direction(self, comps: Any, b_grid: np.ndarray, bld: _Build) -> None:
         """With a single heading in the data, every wave direction must be that heading."""
         if b_grid.size != 1 or comps.direction.shape[0] == 0:
@@ -1084,8 +1111,9 @@ class System:
             if length is None:
                 xb = None if tet.body_b is None else self._body[tet.body_b].x0
                 length = tet.reference_length(self._body[tet.body_a].x0, xb)
+            cap = smoothing_stiffness_cap([self._body[b].mass for b in tet.bodies], self.g)
             out = tet.forces(state(tet.body_a), state(tet.body_b), bld.p,
-                             bld.u[f"{tet.name}.force_input"], length)
+                             bld.u[f"{tet.name}.force_input"], length, stiffness_cap=cap)
             bld.forces[tet.body_a]["tether"] += out["force_a"]
             if tet.body_b is not None:
                 bld.forces[tet.body_b]["tether"] += out["force_b"]
@@ -1099,7 +1127,7 @@ class System:
                 (Signal(f"{tet.name}.damper_power", "W",
                         "power dissipated by the line's damper (its force while taut times "
                         "the elongation rate)"),
-                 self._tether_damper_force(tet, out, bld.p) * out["elongation_rate"]),
+                 out["damper_force"] * out["elongation_rate"]),
             ]
         for pto in self.ptos:
             out = pto.forces(state(pto.body_a), state(pto.body_b), bld.p,
@@ -1118,25 +1146,6 @@ class System:
                 (Signal(f"{pto.name}.relative_velocity", vu, "v_a - v_b along the PTO"),
                  out["relative_velocity"]),
             ]
-
-    @staticmethod
-    def _tether_damper_force(tet: Tether, out: Mapping[str, Any], p: Mapping[str, Any]) -> Any:
-        """The damper part of a tether's line force (N), as in :meth:`Tether.forces`.
-
-        A slack line's damper acts only while taut (the same C1 step of the elongation), so
-        its power is zero while slack; near the slack limit the smoothed tension can differ
-        from spring + damper by the smoothing scale.
-        """
-        from floatsys.connections import piecewise_linear, smooth_step
-
-        rate = out["elongation_rate"]
-        if tet.damper_table is None:
-            force = p[f"{tet.name}.damping"] * rate
-        else:
-            force = p[f"{tet.name}.damper_scale"] * piecewise_linear(rate, tet.damper_table)
-        if tet.slack:
-            force = smooth_step(out["elongation"], p[f"{tet.name}.slack_smoothing"]) * force
-        return force
 
     def _user(self, bld: _Build, sym_wave: Any) -> list[str]:
         kinds = []

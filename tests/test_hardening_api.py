@@ -23,13 +23,14 @@ import floatsys
 from floatsys.errors import FloatsysError
 
 NAN, INF = math.nan, math.inf
-POSITIVE = [NAN, INF, -1.0, 0.0, "abc"]
-NONNEG = [NAN, INF, -1.0, "abc"]
-FINITE = [NAN, INF, "abc"]
-VEC3 = [(NAN, 0.0, 0.0), (1.0, 2.0), "abc"]
+#: ``True`` is not a number (``float(True)`` is 1: a stiffness of 1 N/m, a mass of 1 kg)
+POSITIVE = [NAN, INF, -1.0, 0.0, "abc", True]
+NONNEG = [NAN, INF, -1.0, "abc", True]
+FINITE = [NAN, INF, "abc", True]
+VEC3 = [(NAN, 0.0, 0.0), (1.0, 2.0), "abc", (True, 0.0, 0.0)]
 VEC3_NONNEG = [*VEC3, (-1.0, 0.0, 0.0)]
 FLAG = ["no", 2]  # a string/number where a bool is expected: never silently truthy
-NAME = ["", "a.b", 3]
+NAME = ["", "a.b", 3, "a\x00b", "line\nbreak"]  # control characters break the FMU's XML
 CHECKED_BY_SYSTEM = "a connection's body names are checked against the bodies by System"
 DISPLAY_ONLY = "a display switch: any truthy value shows the progress bar"
 
@@ -111,7 +112,8 @@ SPEC: dict[str, tuple[Callable[..., Any], dict[str, list[Any]], dict[str, str]]]
                             "body_b")],
         "g": POSITIVE, "rho_air": NONNEG, "wind_speed": FINITE, "wind_direction": FINITE,
         "excitation": ["bogus"], "coupling": FLAG, "excitation_horizon": POSITIVE,
-        "excitation_dt": POSITIVE, "excitation_irf_window": POSITIVE, "name": ["", 3],
+        "excitation_dt": POSITIVE, "excitation_irf_window": POSITIVE,
+        "name": ["", 3, "sys\x00"],
     }, {}),
 }
 
@@ -132,11 +134,12 @@ def _SIM_SYSTEM() -> Any:
 SPEC["simulate"] = (_simulate, {
     "system": ["abc", 3], "tf": POSITIVE, "dt": [*POSITIVE, 5.0, 0.3], "radiation": ["bogus"],
     "solver": ["bogus"], "rtol": POSITIVE, "atol": POSITIVE,
-    "x0": [{"nope": 1.0}, [1.0] * 7, {"b.heave": NAN}, "abc"],
+    "x0": [{"nope": 1.0}, [1.0] * 7, {"b.heave": NAN}, "abc", {"b.heave": True}],
     "parameters": [{"nope": 1.0}, {"pto.damping": "abc"}, {"pto.damping": NAN},
-                   {"pto.damping": -1.0}, "abc"],
+                   {"pto.damping": -1.0}, "abc", {"pto.damping": True}],
     "inputs": [{"nope": 1.0}, {"b.heave.force_input": "abc"},
-               {"b.heave.force_input": np.ones(3)}, {"b.heave.force_input": NAN}],
+               {"b.heave.force_input": np.ones(3)}, {"b.heave.force_input": NAN},
+               {"b.heave.force_input": True}],
     "outputs": ["bogus", ["nope"]], "kernel_length": [-1.0],
     "solver_options": [{"nope": 1}, "abc"],
 }, {"progress": DISPLAY_ONLY})
@@ -150,7 +153,8 @@ def _sweep(**kw: Any) -> Any:
 
 SPEC["sweep"] = (_sweep, {
     "system_or_model": [3, "no_such_model"], "grid": [{}, {"pto.damping": [NAN]},
-                                                      {"nope": [1.0]}, "abc"],
+                                                      {"nope": [1.0]}, "abc",
+                                                      {"pto.damping": [True, 2.0]}],
     "seeds": [0, -1, [1, 1], "abc", 2], "tf": POSITIVE, "dt": POSITIVE,
     "solver": ["bogus"], "radiation": ["bogus"], "metrics": ["bogus"],
     "scheduler": ["bogus", 3], "out": [NOT_A_DIR / "x.nc"], "resume": [True],
@@ -287,6 +291,7 @@ CLI_CASES = [
     ("run", ["--height", "-1"], "height"), ("run", ["--period", "0"], "period"),
     ("run", ["--out", "/etc/hostname/r.nc"], "r.nc"), ("run", ["--Hs", "2"], "Hs"),
     ("run", ["--solver", "bogus"], "--solver"),
+    ("run", ["--plot", "{tmp}/motions.bogus"], "--plot"), ("run", ["--tf", "1e9"], "tf"),
     ("sweep", ["--grid", "pto.damping=abc", "--tf", "2", "--dt", "0.1"], "pto.damping"),
     ("sweep", ["--grid", "nope=1", "--tf", "2", "--dt", "0.1"], "nope"),
     ("sweep", ["--grid", "pto.damping=1", "--tf", "nan", "--dt", "0.1"], "tf"),

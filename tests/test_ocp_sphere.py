@@ -27,6 +27,9 @@ from tests.conftest import OES_SPHERE_OUT, shared_file
 
 MASS = 261.8e3
 AMPLITUDE = 1.0
+#: Linear theory is checked against itself: a 2 m wave of 2.5 s is steeper than breaking, which
+#: the system rightly warns about, and which does not matter to the RAO identity.
+pytestmark = pytest.mark.filterwarnings("ignore::floatsys.wave_checks.WaveWarning")
 #: on the data's 0.05 rad/s grid, close to the OES Task 10 regular-wave periods (3 .. 10.5 s)
 OMEGAS = (0.6, 0.8, 1.05, 1.25, 1.6, 2.1)
 
@@ -211,6 +214,7 @@ def test_optimal_damping_equals_the_oes_task10_pto_damping(sphere, omega, b_refe
     assert res.attrs["optimal_damping"] == pytest.approx(b_reference, rel=5e-3)
 
 
+@pytest.mark.slow
 def test_constant_damping_in_irregular_waves_is_the_simulated_optimum(sphere) -> None:
     """Irregular sea (PM, Hs 2 m, Tp 8 s, seeded): start-up from rest, window after the ramp.
     The OCP's mean power equals floatsys.simulate's at b_opt, and beats b_opt x 0.7 and x 1.4."""

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg as sla
 
-from floatsys.errors import FitError
+from floatsys.errors import FitError, FloatsysWarning
 
 if TYPE_CHECKING:
     from floatsys.hydro.statespace import RadiationFit
@@ -30,7 +30,7 @@ OUT_OF_BAND_COST = 1e-3
 BAND_GRID_POINTS = 400
 
 
-class PassivityWarning(UserWarning):
+class PassivityWarning(FloatsysWarning):
     """The radiation model is not passive (it can add energy) and was not corrected."""
 
 

@@ -39,7 +39,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from floatsys.errors import FitError
+from floatsys.errors import FitError, FloatsysWarning
 from floatsys.hydro.fit_report import build_report
 from floatsys.hydro.irf import radiation_irf
 from floatsys.hydro.pairfit import (
@@ -85,7 +85,7 @@ LOW_DAMPING = 1e-2
 NEGATIVE_DAMPING = 1e-3
 
 
-class FitWarning(UserWarning):
+class FitWarning(FloatsysWarning):
     """A pair did not reach the requested tolerance at max_order (the best order is kept)."""
 
 
