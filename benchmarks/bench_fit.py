@@ -32,6 +32,11 @@ their own tolerance::
     IEA-15 semi  6      98 -> 104   4.15 -> 1.89  0.0030 -> 0.017 0/8 -> 1/8
     IEA-15 semi  s/h/p  48 -> 52    4.15 -> 2.26  0.0030 -> 0.017 0/4 -> 1/4
 
+The buoy rows are on the earlier buoy data (not mesh-converged, noisy above ~6.5 rad/s). On
+the mesh-converged data now in wamit_results/buoy (to 11.2 rad/s), surge/heave/pitch: 38 -> 30
+states, |p| max 10.6 -> 9.24, zeta min 0.23 -> 0.35, met 3/4 -> 4/4; 6 DOF after: 55 states,
+7/7 met.
+
 Worst in-band error (after): sphere 0.37 %, buoy 0.96 % (6 DOF) and 0.39 % (s/h/p), RM3 heave
 0.89 %. Not met: RM3 with surge/pitch (4.1-4.2 %; its symmetrised damping is itself non-passive,
 -3.6 % at 2.96 rad/s, so the correction moves B in the band by that much), IEA-15 surge/sway

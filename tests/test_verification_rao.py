@@ -176,6 +176,10 @@ BUOY_KERNEL = 20.0
 #: trapezoid's error grows as (w_K dt)^2 whatever the wave period (measured at T = 7.8 s:
 #: 4.6e-3 in surge at dt = T / 100 = 0.078 s, 6.6e-4 at 0.04 s)
 BUOY_DT_MAX = 0.04
+#: the buoy's state space against its own fit's RAO: integrator and transient only. Measured
+#: 2.05e-4 in surge at 3.5 rad/s (|X| 1.2 cm for the 5 cm wave) on the mesh-converged data
+#: with the in-band fit (2026-12-18); the sphere keeps FIT_TOL
+BUOY_FIT_TOL = 3e-4
 
 
 @pytest.fixture(scope="module")
@@ -286,7 +290,7 @@ def test_buoy_surge_heave_pitch_steady_state_equals_the_rao(buoy, omega):
     r = compare_buoy(buoy, omega)
     assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
-    assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
+    assert _rel(r["state_space"], r["fit"]).max() < BUOY_FIT_TOL, r
     # the linear regime: pitch stays below 0.05 rad
     assert abs(r["truth"][2]) < 0.05
 
