@@ -35,13 +35,19 @@ def _buoy_system(wave: Any) -> Any:
 
 @pytest.mark.parametrize("period", [1e-3, 0.1, 1e4])
 def test_regular_wave_outside_the_excitation_data_is_refused(period):
-    """The buoy's data span 0.02..12 rad/s: a 1 ms wave used to clamp to 12 rad/s (heave
+    """Beyond the buoy's data (0.02..11.2 rad/s): a 1 ms wave used to clamp to 12 rad/s (heave
     593 m), a 0.1 s one (62.8 rad/s) too, without a word."""
     with pytest.raises(ModelError) as err:
         _buoy_system(floatsys.RegularWave(amplitude=0.5, period=period))
     msg = str(err.value)
     assert "period" in msg and f"{period:.6g} s" in msg
-    assert "0.02..12 rad/s" in msg and "0.5236..314.2 s" in msg
+    # the range the message gives is the data's own
+    from floatsys.models_loader import load_model
+
+    omega = load_model("single_body").read_buoy_hydro().omega.values
+    w_lo, w_hi = omega.min(), omega.max()
+    assert f"{w_lo:.4g}..{w_hi:.4g} rad/s" in msg
+    assert f"{2 * math.pi / w_hi:.4g}..{2 * math.pi / w_lo:.4g} s" in msg
 
 
 def test_regular_wave_period_parameter_is_bounded_by_the_data():
@@ -50,8 +56,9 @@ def test_regular_wave_period_parameter_is_bounded_by_the_data():
 
     system = _buoy_system(floatsys.RegularWave(amplitude=0.5, period=8.0))
     sig = next(s for s in system.model("none").parameters if s.name == "wave.period")
-    assert sig.lower == pytest.approx(2 * math.pi / 12.0, rel=1e-6)
-    assert sig.upper == pytest.approx(2 * math.pi / 0.02, rel=1e-6)
+    omega = system.hydro.omega.values
+    assert sig.lower == pytest.approx(2 * math.pi / omega.max(), rel=1e-6)
+    assert sig.upper == pytest.approx(2 * math.pi / omega.min(), rel=1e-6)
     with pytest.raises(ModelError, match=r"wave.period: 0.1 s is outside"):
         simulate(system, tf=1.0, dt=0.1, solver="rk4",
                  parameters={"wave.period": 0.1})
