@@ -19,6 +19,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from floatsys import wave_kernel
 from floatsys.bodies import Body
 from floatsys.errors import ModelError
 from floatsys.kinematics import rotation_matrix
@@ -246,7 +247,8 @@ def excitation_interpolant(name: str, w_grid: np.ndarray, b_grid: np.ndarray,
 
 
 def excitation_superposition(t: Any, components: tuple[Any, ...], ramp: Any, w_grid: np.ndarray,
-                             b_grid: np.ndarray, x_data: np.ndarray, owner: str) -> Any:
+                             b_grid: np.ndarray, x_data: np.ndarray, owner: str,
+                             use_kernel: bool = True) -> Any:
     """Wave excitation ``ramp(t) sum_i Re(X(w_i, b_i) a_i e^{i(w_i t + phi_i)})``.
 
     Fixed frequencies/headings: X precomputed in numpy; symbolic ones (e.g. a regular wave with
@@ -265,6 +267,10 @@ def excitation_superposition(t: Any, components: tuple[Any, ...], ramp: Any, w_g
         Hydro excitation data of the influenced DOFs: complex (n_omega, n_dir, n_dof).
     owner
         Name for messages.
+    use_kernel
+        With fixed frequencies, headings and phases and at least ``KERNEL_MIN_COMPONENTS``
+        components, sum in one kernel Function call (:mod:`floatsys.wave_kernel`); ``False``
+        unrolls the sum into the expression.
 
     Returns
     -------
@@ -282,6 +288,11 @@ def excitation_superposition(t: Any, components: tuple[Any, ...], ramp: Any, w_g
     if w_num is not None and b_num is not None:
         x = excitation_coefficients(w_num, np.broadcast_to(b_num, w_num.shape).copy(), w_grid,
                                     b_grid, x_data, owner)
+        phase_num = _constant(phase)
+        if use_kernel and n_comp >= wave_kernel.KERNEL_MIN_COMPONENTS and phase_num is not None:
+            # one kernel call with the coefficients as data (floatsys.wave_kernel)
+            fn = wave_kernel.excitation_kernel(w_num, x, phase_num)
+            return ramp * fn(t, amp)
         re, im = ca.DM(x.real.T), ca.DM(x.imag.T)  # (n_dof, n_comp)
         return ramp * (ca.mtimes(re, amp * cos_) - ca.mtimes(im, amp * sin_))
     f = excitation_interpolant(f"{owner}_excitation", w_grid, b_grid, x_data)

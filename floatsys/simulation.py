@@ -266,10 +266,21 @@ class _Specialised:
     def _fold(fn: ca.Function, p: np.ndarray) -> ca.Function:
         args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
         i_p = fn.index_in("p")
-        call = list(args)
-        call[i_p] = ca.DM(p)
+        out = fn.call(args)
+        sizes = [e.numel() for e in out]
+        # parameter-only subexpressions, including calls of wave kernel Functions (e.g. the
+        # amplitudes of every component from wave.Hs and wave.Tp), are evaluated here once:
+        # a substituted number alone would leave such a call to run at every evaluation
+        expr, symbols, parametric = ca.extract_parametric(
+            ca.vertcat(*[ca.vec(e) for e in out]), args[i_p])
+        if symbols:
+            values = ca.Function("pre", [args[i_p]], [ca.vertcat(*parametric)])(ca.DM(p))
+            expr = ca.substitute(expr, ca.vertcat(*symbols), values)
+        expr = ca.substitute(expr, args[i_p], ca.DM(p))
         # cse: the system builds some terms more than once (e.g. wave kinematics per force)
-        out = [ca.cse(e) for e in fn.call(call)]
+        expr = ca.cse(expr)
+        parts = ca.vertsplit(expr, np.cumsum([0, *sizes]).tolist())
+        out = [ca.reshape(e, o.size1(), o.size2()) for e, o in zip(parts, out, strict=True)]
         return ca.Function(fn.name(), args, out, fn.name_in(), fn.name_out())
 
 

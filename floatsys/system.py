@@ -929,7 +929,7 @@ class System:
                 xdata = self.hydro["excitation_force"].sel(influenced_dof=labels).values
                 f = excitation_superposition(bld.t, (omega, amp, phase, beta, k),
                                              sym_wave.ramp(bld.t), w_grid, b_grid, xdata,
-                                             b.name)
+                                             b.name, sym_wave.use_kernels)
                 if bld.tables is not None:
                     # tabulated for the DOFs with states; the others (outputs only, not in
                     # the ODE) keep the exact sum

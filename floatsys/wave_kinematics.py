@@ -11,7 +11,7 @@ from __future__ import annotations
 import abc
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any, NamedTuple
 
@@ -158,16 +158,41 @@ class SymbolicWave:
     symbolic_components: SymbolicComponents
     ramp_time: float
     water_depth: float
+    #: ``False``: always unroll the component sums into the expression (the reference form
+    #: the kernels are tested against)
+    use_kernels: bool = True
+    _kernels: dict[str, Any] = field(default_factory=dict, init=False, repr=False,
+                                     compare=False)
 
     def components(self) -> SymbolicComponents:
         """omega, amplitude, phase, direction, wavenumber as CasADi column vectors."""
         return self.symbolic_components
+
+    def kernel(self, kind: str) -> ca.Function | None:
+        """The kernel Function ``(t, x, y, z, a)`` of one sum (:mod:`floatsys.wave_kernel`), or
+        ``None`` when the sums are unrolled: fewer than ``KERNEL_MIN_COMPONENTS`` components,
+        or symbolic frequencies, phases, directions or wavenumbers."""
+        from floatsys.wave_kernel import KERNEL_MIN_COMPONENTS, constant_vector, kinematics_kernel
+
+        if kind not in self._kernels:
+            c = self.symbolic_components
+            fixed = [constant_vector(v) for v in (c.omega, c.phase, c.direction, c.wavenumber)]
+            fn = None
+            if (self.use_kernels and c.omega.shape[0] >= KERNEL_MIN_COMPONENTS
+                    and all(v is not None for v in fixed)):
+                fn = kinematics_kernel(kind, *fixed, self.water_depth)
+            self._kernels[kind] = fn
+        return self._kernels[kind]
 
     def _sum(self, kind: str, t: Any, x: Any, y: Any, z: Any) -> list[Any]:
         c = self.symbolic_components
         nout = 1 if kind.startswith("eta") else 3
         if c.omega.shape[0] == 0:
             return [ca.DM(0.0)] * nout
+        fn = self.kernel(kind)
+        if fn is not None:
+            out = _call(fn, t, x, y, z, c.amplitude)
+            return [out[j] for j in range(nout)]
         return [ca.sum1(term) for term in _terms(_CA, c, t, x, y, z, self.water_depth, kind)]
 
     def ramp(self, t: Any) -> Any:
@@ -193,6 +218,16 @@ class SymbolicWave:
         vel = ca.vertcat(*self._sum("vel", t, x, y, z))
         acc = ca.vertcat(*self._sum("acc", t, x, y, z))
         return dr * vel + r * acc
+
+
+def _call(fn: ca.Function, *args: Any) -> Any:
+    """Call a kernel with a mix of numbers and CasADi values (all SX, MX or DM alike)."""
+    kinds = {type(a) for a in args if isinstance(a, ca.SX | ca.MX)}
+    if len(kinds) > 1:
+        raise ModelError("wave kinematics: SX and MX arguments cannot be mixed", owner=OWNER,
+                         field="symbolic")
+    cast = kinds.pop() if kinds else ca.DM
+    return fn(*[cast(a) if not isinstance(a, cast) else a for a in args])
 
 
 def _column(values: np.ndarray) -> ca.DM:

@@ -44,6 +44,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from floatsys import wave_kernel
 from floatsys.errors import ModelError
 from floatsys.wave_kinematics import (
     SymbolicComponents,
@@ -206,6 +207,10 @@ class RegularWave(Wave):
         comps = SymbolicComponents(omega * one, p["wave.amplitude"] * one, self.phase * one,
                                    p["wave.direction"] * one, k * one)
         return self._symbolic_wave(comps)
+
+
+def _is_symbolic(value: Any) -> bool:
+    return isinstance(value, ca.SX | ca.MX) and bool(ca.symvar(value))
 
 
 def _spreading_directions(rng: np.random.Generator, n: int, s: float) -> np.ndarray:
@@ -411,9 +416,24 @@ class IrregularWave(Wave):
         p = _resolve(params, self.parameters())
         omega, dw, phase, direction = self._grid
         if isinstance(self.spectrum, str):
-            amp = self._amplitudes(_CA, _column(omega), _column(dw), p["wave.Hs"], p["wave.Tp"])
+
+            def amplitudes(hs: Any, tp: Any) -> Any:
+                return self._amplitudes(_CA, _column(omega), _column(dw), hs, tp)
+
+            names, args = ("Hs", "Tp"), (p["wave.Hs"], p["wave.Tp"])
         else:
-            amp = p["wave.scale"] * _column(np.sqrt(2.0 * self._user_density() * dw))
+            fixed = _column(np.sqrt(2.0 * self._user_density() * dw))
+
+            def amplitudes(scale: Any) -> Any:
+                return scale * fixed
+
+            names, args = ("scale",), (p["wave.scale"],)
+        if omega.size >= wave_kernel.KERNEL_MIN_COMPONENTS and any(
+                isinstance(v, ca.SX | ca.MX) for v in args):
+            # one call node for the n amplitudes (parameter-only: evaluated once per run)
+            amp = wave_kernel.amplitude_function(amplitudes, names)(*args)
+        else:
+            amp = amplitudes(*args)
         k = _wavenumber(_NP, omega, self.water_depth, self.g)
         comps = SymbolicComponents(_column(omega), amp, _column(phase), _column(direction),
                                    _column(k))
