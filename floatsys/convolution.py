@@ -7,15 +7,23 @@ steps are stored and ``mu`` at each RK4 stage is the trapezoidal rule over that 
 
 RK4 stage treatment (explicit, no extrapolation needed): a stage at ``t_s = t_k + c dt``
 (c = 0, 1/2, 1) already has its own state ``x_s`` (from the previous stage) before its
-derivative is evaluated, so the trapezoid runs over the stored samples ``v_0 .. v_k`` plus the
+derivative is evaluated, so the integral runs over the stored samples ``v_0 .. v_k`` plus the
 stage's own velocity ``v_s`` at ``t_s``:
 
-    mu(t_s) = sum_j w_j K(t_s - t_j) v_j + (c dt / 2) K(0) v_s,
+    mu(t_s) = sum_j W_j(c) v_j + P(c) v_s.
 
-with ``w_j = dt`` inside, ``dt/2`` at ``t_0``, and ``dt/2 + c dt/2`` at ``t_k``. The history part
-is one matrix-vector product per step (numpy BLAS); the ``K(0) v_s`` term and the four stages
-are one compiled CasADi Function, so the Python loop does two calls per step. The error is
-O(dt^2) from the trapezoid, so compare with the state-space path at small ``dt``.
+Quadrature (``quadrature``): ``"linear"`` (default) is product integration: v is linear
+between its samples (as the trapezoidal rule assumes too) and each weight is the integral of
+K against that sample's hat function, ``W_j = int K(t_s - s) phi_j(s) ds``, computed once on a
+grid ``WEIGHT_SUBDIVISIONS`` times finer than dt. Its error is that of interpolating the
+smooth velocity, O(dt^2 v''). ``"trapezoid"`` is the reference ``Mem_Radiation`` rule on the
+product K v (``W_j = dt K(t_s - t_j)``, halved at the ends; ``P = c dt K(0) / 2``), whose error
+O(dt^2 (K v)'') is set by the kernel's sharp peak at 0: for the example buoy's surge
+(K(0) ~ 1e4 N s/m^2 decaying in a fraction of a second) it made the drift of the unmoored buoy
+in an irregular sea, and with it the wave phase at the body, differ from the state-space path
+over hours (at dt = 0.1 s: 0.26 m of 71 m after 1800 s, halved dt removing most of it). The
+history part is one matrix-vector product per step (numpy BLAS); the ``P v_s`` term and the
+four stages are one compiled CasADi Function, so the Python loop does two calls per step.
 
 The kernel ``K`` is the radiation impulse response of the system's hydro data
 (``floatsys.radiation_irf``) for the memory DOFs, truncated at ``kernel_length`` seconds
@@ -36,6 +44,10 @@ from floatsys.solvers import Problem, progress_bar
 
 #: Default kernel truncation (s).
 KERNEL_LENGTH = 60.0
+#: Sub-intervals of each step on which the product-integration weights are integrated (even,
+#: so the half-step stage times are on the fine grid).
+WEIGHT_SUBDIVISIONS = 16
+QUADRATURES = ("linear", "trapezoid")
 
 #: A kernel callable: times (nt,) -> K (nt, n_mem, n_mem), influenced x radiating.
 Kernel = Callable[[np.ndarray], np.ndarray]
@@ -59,32 +71,102 @@ def hydro_kernel(hydro: Any, dofs: tuple[str, ...]) -> Kernel:
     return kernel
 
 
-def stage_kernels(kernel: Kernel, dt: float, kernel_length: float) -> np.ndarray:
-    """``Kc[c, m] = dt * K(m dt + c dt / 2)`` for c = 0, 1, 2 and lags m = 0 .. W-1.
+class StageWeights:
+    """Quadrature weights of the memory integral at the three RK4 stage offsets c dt/2.
+
+    Attributes (c = 0, 1, 2 for the offsets 0, dt/2, dt; m = lag in steps; n x n blocks,
+    influenced x radiating):
+
+    full
+        (3, W, n, n): weight of sample ``v_{k-m}`` when it has neighbours on both sides
+        (m = 0: the newest sample, with the segment to the stage time).
+    first
+        (3, n, n): to subtract from ``full[:, 0]`` at k = 0 (no older segment).
+    oldest
+        (3, W, n, n): to subtract from ``full[:, k]`` for the sample at t_0 (no segment before
+        it).
+    own
+        (3, n, n): weight of the stage's own velocity ``v_s``.
+    """
+
+    def __init__(self, full: np.ndarray, first: np.ndarray, oldest: np.ndarray,
+                 own: np.ndarray) -> None:
+        self.full, self.first, self.oldest, self.own = full, first, oldest, own
+
+
+def stage_weights(kernel: Kernel, dt: float, kernel_length: float,
+                  quadrature: str = "linear") -> StageWeights:
+    """The weights of :class:`StageWeights` for ``quadrature`` (module docstring).
+
+    Each step segment [o + m dt, o + (m+1) dt] of the lag tau (o = c dt / 2) contributes
+    ``a_m = int K (1 - xi)`` to its newer sample and ``b_m = int K xi`` to its older one
+    (xi = (tau - o - m dt) / dt); the segment [0, o] to the stage contributes
+    ``int K tau / o`` to the newest sample and ``int K (1 - tau / o)`` to ``v_s``. The
+    trapezoidal rule on K v is the same with K taken at the segment ends.
 
     Returns
     -------
-    numpy.ndarray
-        Shape (3, W, n, n), W = round(kernel_length / dt).
+    StageWeights
+        Window W = round(kernel_length / dt) lags.
     """
     if not kernel_length > 0:
         raise ModelError(f"must be positive, got {kernel_length!r}", owner="simulate",
                          field="kernel_length")
+    if quadrature not in QUADRATURES:
+        raise ModelError(f"must be one of {QUADRATURES}, got {quadrature!r}",
+                         owner="simulate", field="quadrature")
     w = max(1, round(kernel_length / dt))
-    t_half = 0.5 * dt * np.arange(2 * w + 1)  # 0, dt/2, ..., W dt
-    k = np.asarray(kernel(t_half), dtype=float)
-    if k.ndim != 3 or k.shape[0] != t_half.size or k.shape[1] != k.shape[2]:
-        raise ModelError(f"kernel returned shape {k.shape}, expected ({t_half.size}, n, n)",
+    sub = WEIGHT_SUBDIVISIONS if quadrature == "linear" else 2
+    h = dt / sub
+    tau = h * np.arange((w + 1) * sub + 1)  # 0 .. (W + 1) dt
+    k = np.asarray(kernel(tau), dtype=float)
+    if k.ndim != 3 or k.shape[0] != tau.size or k.shape[1] != k.shape[2]:
+        raise ModelError(f"kernel returned shape {k.shape}, expected ({tau.size}, n, n)",
                          owner="convolution", field="kernel")
-    kc = np.stack([k[c:c + 2 * w:2] for c in range(3)])  # c: offset c*dt/2
-    return dt * kc
+    n = k.shape[1]
+    xi = np.arange(sub + 1) / sub
+    if quadrature == "linear":
+        trap = np.full(sub + 1, h)
+        trap[[0, -1]] = 0.5 * h
+        wa, wb = trap * (1.0 - xi), trap * xi
+    else:  # K at the segment ends only
+        wa = np.zeros(sub + 1)
+        wb = np.zeros(sub + 1)
+        wa[0] = wb[-1] = 0.5 * dt
+    full = np.empty((3, w, n, n))
+    oldest = np.empty((3, w, n, n))
+    first = np.empty((3, n, n))
+    own = np.zeros((3, n, n))
+    for c in range(3):
+        o = c * sub // 2  # offset in fine steps
+        seg = np.stack([k[o + m * sub:o + m * sub + sub + 1] for m in range(w)])  # (W, sub+1)
+        a = np.einsum("j,mjab->mab", wa, seg)
+        b = np.einsum("j,mjab->mab", wb, seg)
+        near = np.zeros((n, n))  # the stage segment's share of the newest sample
+        if o:
+            stage = k[:o + 1]
+            u = np.arange(o + 1) / o
+            if quadrature == "linear":
+                tr = np.full(o + 1, h)
+                tr[[0, -1]] = 0.5 * h
+                near = np.einsum("j,jab->ab", tr * u, stage)
+                own[c] = np.einsum("j,jab->ab", tr * (1.0 - u), stage)
+            else:
+                near = 0.5 * o * h * stage[-1]
+                own[c] = 0.5 * o * h * stage[0]
+        full[c, 0] = a[0] + near
+        full[c, 1:] = a[1:] + b[:-1]
+        first[c] = a[0]
+        oldest[c] = a
+    return StageWeights(full, first, oldest, own)
 
 
-def _step_function(model: Any, dt: float, k0: np.ndarray) -> ca.Function:
+def _step_function(model: Any, dt: float, own: np.ndarray) -> ca.Function:
     """``[w] -> [x_next]``: one RK4 step with the memory stages.
 
     ``w = [x; t; u; p; vec(H)]`` packed in one vector (one argument conversion per call is
-    most of the per-step cost); ``H`` (n, 3) holds the history sums of the three stage times.
+    most of the per-step cost); ``H`` (n, 3) holds the history sums of the three stage times;
+    ``own[c]`` is the weight of a stage's own velocity.
     """
     nx, nu, npar = model.x.numel(), model.u.numel(), model.p.numel()
     n = len(model.memory_dofs)
@@ -93,25 +175,25 @@ def _step_function(model: Any, dt: float, k0: np.ndarray) -> ca.Function:
     u, p = w[nx + 1:nx + 1 + nu], w[nx + 1 + nu:nx + 1 + nu + npar]
     h = ca.reshape(w[nx + 1 + nu + npar:], n, 3)
     iv = [int(i) for i in model.memory_velocity_index]
-    k0m = ca.DM(k0)
 
-    def mu(xs: ca.SX, c: float, col: int) -> ca.SX:
-        return h[:, col] + (c * dt / 2) * ca.mtimes(k0m, xs[iv])
+    def mu(xs: ca.SX, col: int) -> ca.SX:
+        return h[:, col] + ca.mtimes(ca.DM(own[col]), xs[iv])
 
     k1 = model.ode(t, x, u, p, h[:, 0])
     x2 = x + dt / 2 * k1
-    k2 = model.ode(t + dt / 2, x2, u, p, mu(x2, 0.5, 1))
+    k2 = model.ode(t + dt / 2, x2, u, p, mu(x2, 1))
     x3 = x + dt / 2 * k2
-    k3 = model.ode(t + dt / 2, x3, u, p, mu(x3, 0.5, 1))
+    k3 = model.ode(t + dt / 2, x3, u, p, mu(x3, 1))
     x4 = x + dt * k3
-    k4 = model.ode(t + dt, x4, u, p, mu(x4, 1.0, 2))
+    k4 = model.ode(t + dt, x4, u, p, mu(x4, 2))
     # cse: stages 2 and 3 share their time, so their time-only terms are evaluated once
     return ca.Function("rk4_memory_step", [w],
                        [ca.cse(x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))])
 
 
 def integrate(
-    model: Any, problem: Problem, kernel: Kernel, *, kernel_length: float = KERNEL_LENGTH
+    model: Any, problem: Problem, kernel: Kernel, *, kernel_length: float = KERNEL_LENGTH,
+    quadrature: str = "linear",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Integrate the external-memory model with RK4 and the convolution history.
 
@@ -125,6 +207,9 @@ def integrate(
         Radiation impulse response, see :data:`Kernel`.
     kernel_length
         Kernel truncation (s).
+    quadrature
+        ``"linear"`` (product integration, default) or ``"trapezoid"`` (the reference rule);
+        see the module docstring.
 
     Returns
     -------
@@ -134,30 +219,27 @@ def integrate(
     dt, n_steps = problem.dt, problem.n_steps
     iv = np.asarray(model.memory_velocity_index, dtype=int)
     n = iv.size
-    kc = stage_kernels(kernel, dt, kernel_length)  # (3, W, n, n), already times dt
-    w = kc.shape[1]
-    k0 = kc[0, 0] / dt
-    # history matrix: H[c*n + i] = sum_{m, j} kc[c, m, i, j] v_{k-m, j}
-    kmat = kc.transpose(0, 2, 1, 3).reshape(3 * n, w * n)
+    wts = stage_weights(kernel, dt, kernel_length, quadrature)
+    w = wts.full.shape[1]
+    # history matrix: H[c*n + i] = sum_{m, j} full[c, m, i, j] v_{k-m, j}
+    kmat = wts.full.transpose(0, 2, 1, 3).reshape(3 * n, w * n)
     # velocities stored newest-first in a reversed buffer, zero-padded past t_0:
     # hist[n_steps - k + m] = v_{k-m}
     hist = np.zeros((n_steps + 1 + w, n))
-    step = _step_function(model, dt, k0)
+    step = _step_function(model, dt, wts.own)
     out = np.empty((problem.x0.size, n_steps + 1))
     mu_out = np.empty((n, n_steps + 1))
     x = problem.x0.astype(float)
     out[:, 0] = x
-    half = np.array([0.0, 0.5, 1.0])
 
     def history(k: int) -> np.ndarray:
         start = n_steps - k
         hsum = (kmat @ hist[start:start + w].ravel()).reshape(3, n)
-        # trapezoid end weights: newest sample (m = 0) and oldest (m = k, t_0)
-        v_new = hist[start]
-        corr0 = 0.5 * half - (0.5 if k > 0 else 1.0)
-        hsum += corr0[:, None] * np.einsum("cij,j->ci", kc[:, 0], v_new)
-        if 1 <= k < w:
-            hsum -= 0.5 * np.einsum("cij,j->ci", kc[:, k], hist[start + k])
+        # end corrections: the first step has no older segment; t_0 has none before it
+        if k == 0:
+            hsum -= np.einsum("cij,j->ci", wts.first, hist[start])
+        elif k < w:
+            hsum -= np.einsum("cij,j->ci", wts.oldest[:, k], hist[start + k])
         return hsum.T  # (n, 3)
 
     bar = progress_bar(n_steps, problem.progress, "convolution")
@@ -180,5 +262,6 @@ def integrate(
         bar.update(n_steps % 1000)
     finally:
         bar.close()
-    problem.stats.update({"n_steps": n_steps, "kernel_length_s": w * dt, "kernel_samples": w})
+    problem.stats.update({"n_steps": n_steps, "kernel_length_s": w * dt, "kernel_samples": w,
+                          "quadrature": quadrature})
     return out, mu_out
