@@ -372,7 +372,9 @@ def simulate(
         Convolution path: length (s) of the radiation kernel (default 60 s).
     solver_options
         Extra options: CasADi integrator options for cvodes/idas (e.g.
-        ``{"linear_multistep_method": "adams"}``); ``{"substeps": n, "jit": bool}`` for rk4.
+        ``{"linear_multistep_method": "adams"}``); ``{"substeps": n, "jit": bool}`` for rk4;
+        ``{"quadrature": "linear" | "trapezoid"}`` for the convolution path (memory-integral
+        rule, see :mod:`floatsys.convolution`).
 
     Returns
     -------
@@ -436,10 +438,15 @@ def simulate(
     if radiation == "convolution":
         from floatsys import convolution
 
+        unknown = set(opts) - {"quadrature"}
+        if unknown:
+            raise ModelError(f"the convolution path accepts quadrature, not {sorted(unknown)}",
+                             owner="simulate", field="solver_options")
         kernel = convolution.hydro_kernel(_system_hydro(system), tuple(model.memory_dofs))
         states, mu = convolution.integrate(
             model, problem, kernel,
             kernel_length=convolution.KERNEL_LENGTH if kernel_length is None else kernel_length,
+            quadrature=opts.get("quadrature", "linear"),
         )
         evaluator(0, states, mu)
     else:
