@@ -1,7 +1,7 @@
 """Wall time of every simulation path, side by side, in one run (one table).
 
 Cases: the single-body and two-body examples (600 s regular wave) and a 3-hour sea state for
-one body (regular, and irregular with 300 components). Paths: cvodes (BDF, the default),
+one body (regular, and irregular: JONSWAP Hs 2 m, Tp 8 s, 300 components). Paths: cvodes (BDF, the default),
 cvodes with Adams, idas, rk4 (fixed step, mapaccum chunks), native (RK4 in the FMU's compiled
 C core, one call per run) and the convolution reference (RK4 + direct memory integral). All at
 dt = 0.1 s, outputs "motions" (positions, velocities, accelerations, eta) unless the path name
@@ -161,9 +161,13 @@ def main(argv: list[str] | None = None) -> int:
     for case in dict.fromkeys(r[0] for r in rows):
         mine = [r for r in rows if r[0] == case and r[1] != "convolution"]
         default = next(r for r in mine if r[1] == "cvodes (default)")
+        native = next(r for r in mine if r[1] == "native (C core rk4)")
         fastest = max(mine, key=lambda r: r[6])
         print(f"{case}: default path {default[6]:.1f}x faster than convolution "
-              f"({default[2]:.3g} s); fastest {fastest[1]} {fastest[6]:.1f}x ({fastest[2]:.3g} s)")
+              f"({default[2]:.3g} s); native {native[6]:.1f}x ({native[2]:.3g} s, C core "
+              f"build {native[9]:.1f} s); fastest {fastest[1]} {fastest[6]:.1f}x "
+              f"({fastest[2]:.3g} s)")
+    print(f"load average at the end {os.getloadavg()[0]:.1f}")
     return 0
 
 
