@@ -1,17 +1,20 @@
 """Wall time of every simulation path, side by side, in one run (one table).
 
 Cases: the single-body and two-body examples (600 s regular wave) and a 3-hour sea state for
-one body (regular, and irregular: JONSWAP Hs 2 m, Tp 8 s, 300 components). Paths: cvodes (BDF, the default),
-cvodes with Adams, idas, rk4 (fixed step, mapaccum chunks), native (RK4 in the FMU's compiled
-C core, one call per run) and the convolution reference (RK4 + direct memory integral). All at
+one body (regular, and irregular: JONSWAP Hs 2 m, Tp 8 s, 300 components). Paths: cvodes
+(BDF, the default), cvodes with Adams, idas, rk4 (fixed step, mapaccum chunks), native (RK4 in
+the FMU's compiled C core, one call per run) and the convolution reference (RK4 + memory
+integral by product integration). All at
 dt = 0.1 s, outputs "motions" (positions, velocities, accelerations, eta) unless the path name
 says "all outputs". Model building and the radiation
 fit, and the native C core, are built before timing (they are cached per system; the build
 times are printed with the case); the times are ``simulate`` calls, which include building the
 run's wave tables (excitation and eta tabulated in time for waves of >= 4 components).
 
-Accuracy column: RMS over the run of (heave - heave of the convolution path) divided by the
-RMS heave of the convolution path, for the first body ("matched accuracy": state space and
+Accuracy columns: RMS over the run (and over the first 600 s) of (heave - heave of the
+convolution path) divided by the RMS heave of the convolution path, the heave standard
+deviation relative to the convolution path's, and the end-of-run surge (the drift), for the
+first body ("matched accuracy": state space and
 convolution integrate the same equations, the difference is the fit error plus the O(dt^2)
 of the convolution trapezoid).
 
@@ -19,7 +22,8 @@ The bodies use ``wamit_results/buoy`` when present (``floatsys bem``); without i
 one-body cases use the OES Task 10 sphere from ../shared/data (surge, heave, pitch), and the
 two-body case is skipped.
 
-Run: ``python benchmarks/bench_simulate.py`` (``--quick`` for 1/10 of the durations).
+Run: ``python benchmarks/bench_simulate.py`` (``--quick`` for 1/10 of the durations,
+``--paths "cvodes (default),native (C core rk4)"`` for a subset).
 """
 
 from __future__ import annotations
@@ -106,7 +110,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="1/10 of the durations")
     parser.add_argument("--dt", type=float, default=0.1)
+    parser.add_argument("--paths", default="",
+                        help="comma-separated path names to run (default: all; the "
+                             "convolution path always runs)")
     args = parser.parse_args(argv)
+    wanted = {p.strip() for p in args.paths.split(",") if p.strip()}
+    paths = [(n, o) for n, o in PATHS if not wanted or n in wanted or n == "convolution"]
     warnings.simplefilter("ignore")
     from floatsys.simulation import _native_model, simulate
 
@@ -124,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         t_native = time.perf_counter() - t_native
         x0 = getattr(system, "run_defaults", {}).get("x0")
         results = {}
-        for name, opts in PATHS:
+        for name, opts in paths:
             opts = {"outputs": "motions", **opts}
             t0 = time.perf_counter()
             ds = simulate(system, tf=tf, dt=args.dt, x0=x0, **opts)
@@ -133,21 +142,29 @@ def main(argv: list[str] | None = None) -> int:
         conv_ds, conv_wall = results["convolution"]
         body = str(conv_ds["body"].values[0])
         ref = conv_ds["position"].sel(body=body, dof="heave").values
+        ref_surge = conv_ds["position"].sel(body=body, dof="surge").values
+        n600 = min(ref.size, round(600.0 / args.dt) + 1)
         for name, (ds, wall) in results.items():
             heave = ds["position"].sel(body=body, dof="heave").values
+            surge = ds["position"].sel(body=body, dof="surge").values
             rows.append((case, name, wall, tf / wall, float(np.abs(heave).max()),
                          100 * _rms(heave - ref) / max(_rms(ref), 1e-300), conv_wall / wall,
                          ds.attrs.get("stats_nsteps", ds.attrs.get("stats_n_steps", "")),
-                         t_build, t_native))
+                         t_build, t_native,
+                         100 * _rms(heave[:n600] - ref[:n600]) / max(_rms(ref[:n600]), 1e-300),
+                         100 * (heave.std() / max(ref.std(), 1e-300) - 1.0),
+                         float(surge[-1]), float(ref_surge[-1])))
 
     print(f"floatsys simulate benchmark (dt = {args.dt:g} s, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
     head = (f"{'case':44s} {'path':20s} {'wall s':>8s} {'RTF':>7s} {'max heave':>9s} "
-            f"{'rms vs conv %':>13s} {'x conv':>7s} {'steps':>7s}")
+            f"{'rms vs conv %':>13s} {'x conv':>7s} {'steps':>7s} {'rms600 %':>8s} "
+            f"{'std %':>7s} {'surge end':>9s}")
     print(head)
     print("-" * len(head))
     last = None
-    for case, name, wall, rtf, hmax, err, speed, steps, t_build, t_native in rows:
+    for case, name, wall, rtf, hmax, err, speed, steps, t_build, t_native, e600, dstd, \
+            surge_end, _ in rows:
         if case != last:
             if last is not None:
                 print()
@@ -156,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
             label = ""
         last = case
         print(f"{label:44s} {name:20s} {wall:8.3f} {rtf:7.0f} {hmax:9.4f} {err:13.4f} "
-              f"{speed:7.1f} {steps!s:>7s}")
+              f"{speed:7.1f} {steps!s:>7s} {e600:8.4f} {dstd:7.3f} {surge_end:9.3f}")
     print()
     for case in dict.fromkeys(r[0] for r in rows):
         mine = [r for r in rows if r[0] == case and r[1] != "convolution"]
