@@ -48,6 +48,8 @@ KERNEL_LENGTH = 60.0
 #: so the half-step stage times are on the fine grid).
 WEIGHT_SUBDIVISIONS = 16
 QUADRATURES = ("linear", "trapezoid")
+#: Kernel times evaluated per call when building the weights (bounds the transform's memory).
+_KERNEL_CHUNK = 1024
 
 #: A kernel callable: times (nt,) -> K (nt, n_mem, n_mem), influenced x radiating.
 Kernel = Callable[[np.ndarray], np.ndarray]
@@ -119,7 +121,9 @@ def stage_weights(kernel: Kernel, dt: float, kernel_length: float,
     sub = WEIGHT_SUBDIVISIONS if quadrature == "linear" else 2
     h = dt / sub
     tau = h * np.arange((w + 1) * sub + 1)  # 0 .. (W + 1) dt
-    k = np.asarray(kernel(tau), dtype=float)
+    # in chunks: the kernel transform's temporaries grow with times x frequencies x DOF pairs
+    k = np.concatenate([np.asarray(kernel(tau[i:i + _KERNEL_CHUNK]), dtype=float)
+                        for i in range(0, tau.size, _KERNEL_CHUNK)])
     if k.ndim != 3 or k.shape[0] != tau.size or k.shape[1] != k.shape[2]:
         raise ModelError(f"kernel returned shape {k.shape}, expected ({tau.size}, n, n)",
                          owner="convolution", field="kernel")
