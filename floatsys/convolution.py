@@ -12,13 +12,13 @@ stage's own velocity ``v_s`` at ``t_s``:
 
     mu(t_s) = sum_j W_j(c) v_j + P(c) v_s.
 
-Quadrature (``quadrature``): ``"linear"`` (default) is product integration: v is linear
-between its samples (as the trapezoidal rule assumes too) and each weight is the integral of
-K against that sample's hat function, ``W_j = int K(t_s - s) phi_j(s) ds``, computed once on a
-grid ``WEIGHT_SUBDIVISIONS`` times finer than dt. Its error is that of interpolating the
-smooth velocity, O(dt^2 v''). ``"trapezoid"`` is the reference ``Mem_Radiation`` rule on the
-product K v (``W_j = dt K(t_s - t_j)``, halved at the ends; ``P = c dt K(0) / 2``), whose error
-O(dt^2 (K v)'') is set by the kernel's sharp peak at 0: for the example buoy's surge
+Quadrature (``quadrature``): ``"linear"`` (default) is product integration: v is linear between
+its samples (as the trapezoidal rule assumes too) and each weight is the integral of K against
+that sample's hat function, ``W_j = int K(t_s - s) phi_j(s) ds``, computed once by Simpson's
+rule on a grid ``WEIGHT_SUBDIVISIONS`` times finer than dt. Its error is that of interpolating
+the smooth velocity, O(dt^2 v''). ``"trapezoid"`` is the reference ``Mem_Radiation`` rule on
+the product K v (``W_j = dt K(t_s - t_j)``, halved at the ends; ``P = c dt K(0) / 2``), whose
+error O(dt^2 (K v)'') is set by the kernel's sharp peak at 0: for the example buoy's surge
 (K(0) ~ 1e4 N s/m^2 decaying in a fraction of a second) it made the drift of the unmoored buoy
 in an irregular sea, and with it the wave phase at the body, differ from the state-space path
 over hours (at dt = 0.1 s: 0.26 m of 71 m after 1800 s, halved dt removing most of it). The
@@ -44,9 +44,10 @@ from floatsys.solvers import Problem, progress_bar
 
 #: Default kernel truncation (s).
 KERNEL_LENGTH = 60.0
-#: Sub-intervals of each step on which the product-integration weights are integrated (even,
-#: so the half-step stage times are on the fine grid).
-WEIGHT_SUBDIVISIONS = 16
+#: Sub-intervals of each step on which the product-integration weights are integrated by
+#: Simpson's rule (even, so the half-step stage times are on the fine grid; a multiple of 4, so
+#: the half-step segment has an even number of sub-intervals too).
+WEIGHT_SUBDIVISIONS = 4
 QUADRATURES = ("linear", "trapezoid")
 #: Kernel times evaluated per call when building the weights (bounds the transform's memory).
 _KERNEL_CHUNK = 1024
@@ -130,9 +131,8 @@ def stage_weights(kernel: Kernel, dt: float, kernel_length: float,
     n = k.shape[1]
     xi = np.arange(sub + 1) / sub
     if quadrature == "linear":
-        trap = np.full(sub + 1, h)
-        trap[[0, -1]] = 0.5 * h
-        wa, wb = trap * (1.0 - xi), trap * xi
+        simpson = _simpson(sub, h)
+        wa, wb = simpson * (1.0 - xi), simpson * xi
     else:  # K at the segment ends only
         wa = np.zeros(sub + 1)
         wb = np.zeros(sub + 1)
@@ -151,8 +151,7 @@ def stage_weights(kernel: Kernel, dt: float, kernel_length: float,
             stage = k[:o + 1]
             u = np.arange(o + 1) / o
             if quadrature == "linear":
-                tr = np.full(o + 1, h)
-                tr[[0, -1]] = 0.5 * h
+                tr = _simpson(o, h)
                 near = np.einsum("j,jab->ab", tr * u, stage)
                 own[c] = np.einsum("j,jab->ab", tr * (1.0 - u), stage)
             else:
@@ -163,6 +162,14 @@ def stage_weights(kernel: Kernel, dt: float, kernel_length: float,
         first[c] = a[0]
         oldest[c] = a
     return StageWeights(full, first, oldest, own)
+
+
+def _simpson(n: int, h: float) -> np.ndarray:
+    """Composite Simpson weights of n (even) sub-intervals of width h."""
+    w = np.full(n + 1, 2.0)
+    w[1::2] = 4.0
+    w[[0, -1]] = 1.0
+    return w * h / 3.0
 
 
 def _step_function(model: Any, dt: float, own: np.ndarray) -> ca.Function:
