@@ -8,12 +8,15 @@ from __future__ import annotations
 
 import math
 import warnings
+from importlib.util import find_spec
 
 import numpy as np
 import pytest
 from conftest import OES_SPHERE_H5, REPO, shared_file
 
-from floatsys.bem import EXAMPLE_BUOY, mesh_counts, omega_grid, run_buoy_bem, write_buoy_results
+from floatsys.bem import EXAMPLE_BUOY, buoy_body, omega_grid, run_buoy_bem, write_buoy_results
+from floatsys.bem_engine import fft_block_circulant, fft_circulant_engine
+from floatsys.bem_mesh import MeshSpec, max_panel_size, resolved_omega_max
 from floatsys.cli import main
 from floatsys.errors import ModelError
 from floatsys.hydro.data import make_hydro
@@ -21,17 +24,28 @@ from floatsys.io import read_hydro
 from floatsys.io.capytaine import read_capytaine_nc
 from floatsys.io.wamit_writer import write_wamit_numeric
 
+#: The Capytaine runs need the ``bem`` extra (not in ``test``: Capytaine 3.0 pins pandas < 3).
+_no_capytaine = pytest.mark.skipif(
+    find_spec("capytaine") is None,
+    reason="capytaine not installed: pip install -e '.[bem]' (Capytaine 3.0 requires pandas < 3)")
+
+
+def needs_capytaine(fn):
+    """A Capytaine run: skipped without the bem extra, and not in the fast tier."""
+    return pytest.mark.slow(_no_capytaine(fn))
+
 RHO, G = 1025.0, 9.81
 H = "buoy.heave"
 #: Waterplane area of the 32-gon inscribed in the 1.25 m circle, relative to the circle.
 POLYGON_32 = 32 / (2 * math.pi) * math.sin(2 * math.pi / 32)
+COARSE = MeshSpec(32, 14, 5, grading=0.0)
 
 
 @pytest.fixture(scope="module")
 def coarse(tmp_path_factory):
-    """A 32-panels-around run at three frequencies (about 2 s on one core)."""
+    """A 32-wedge run at three frequencies (a few s on one core)."""
     out = tmp_path_factory.mktemp("bem")
-    ds = run_buoy_bem([0.3, 2.0, 3.5], resolution=32, rho=RHO, g=G)
+    ds = run_buoy_bem([0.3, 2.0, 3.5], mesh=COARSE, rho=RHO, g=G)
     files = write_buoy_results(ds, out)
     return ds, files, out
 
@@ -39,9 +53,57 @@ def coarse(tmp_path_factory):
 def test_geometry_draft_from_displacement():
     assert EXAMPLE_BUOY.draft == pytest.approx(2.0 / (math.pi * 1.25**2))
     assert EXAMPLE_BUOY.draft == pytest.approx(0.4074, abs=1e-4)
-    assert mesh_counts(EXAMPLE_BUOY, 96) == (16, 96, 5)
-    with pytest.raises(ModelError, match="resolution"):
-        mesh_counts(EXAMPLE_BUOY, 4)
+    assert MeshSpec(96, 41, 14, 0.0).refined(2) == MeshSpec(192, 82, 28, grading=0.0)
+    with pytest.raises(ModelError, match="n_around"):
+        MeshSpec(2, 10, 10)
+    with pytest.raises(ModelError, match="grading"):
+        MeshSpec(16, 10, 10, grading=1.5)
+
+
+def test_rotation_symmetric_mesh_geometry():
+    """Wedge mesh: closed hull of the right area and volume, lid inside, panel size, resolution."""
+    body = buoy_body(mesh=MeshSpec(48, 10, 4, grading=0.0))
+    hull, lid = body.mesh, body.lid_mesh
+    assert type(hull).__name__ == "RotationSymmetricMesh" and hull.n == 48
+    assert (hull.nb_faces, lid.nb_faces) == (48 * 14, 48 * 10)
+    polygon = 48 / (2 * math.pi) * math.sin(2 * math.pi / 48)
+    area = math.pi * 1.25**2 * polygon + 2 * 48 * 1.25 * math.sin(math.pi / 48) * EXAMPLE_BUOY.draft
+    assert float(hull.merged().faces_areas.sum()) == pytest.approx(area, rel=1e-9)
+    assert body.volume == pytest.approx(math.pi * 1.25**2 * polygon * EXAMPLE_BUOY.draft, rel=1e-6)
+    normals = hull.wedge.faces_normals
+    assert np.all(normals[:10, 2] < -0.99) and np.all(normals[10:, 0] > 0.99)
+    assert -EXAMPLE_BUOY.draft < float(lid.wedge.vertices[:, 2].mean()) < 0
+    # longest edge: the rim arc 2 r sin(pi / n), longer than 1.25 / 10 and draft / 4
+    size = max_panel_size(hull, lid)
+    assert size == pytest.approx(2 * 1.25 * math.sin(math.pi / 48), rel=1e-9)
+    w = resolved_omega_max(size, G)
+    assert 2 * math.pi * G / w**2 == pytest.approx(8 * size)
+    with pytest.raises(ModelError, match="resolves"):
+        run_buoy_bem([w * 1.01], mesh=MeshSpec(48, 10, 4, grading=0.0))
+
+
+def test_fft_block_circulant_product_equals_dense():
+    from capytaine.tools.block_circulant_matrices import BlockCirculantMatrix
+
+    rng = np.random.default_rng(3)
+    blocks = rng.normal(size=(7, 4, 4)) + 1j * rng.normal(size=(7, 4, 4))
+    x = rng.normal(size=28) + 1j * rng.normal(size=28)
+    dense = np.asarray(BlockCirculantMatrix(blocks))
+    np.testing.assert_allclose(fft_block_circulant(blocks) @ x, dense @ x, rtol=1e-12,
+                               atol=1e-12 * np.abs(dense @ x).max())
+
+
+def test_fft_engine_solves_as_capytaine_default():
+    import capytaine as cpt
+
+    body = buoy_body(mesh=MeshSpec(16, 6, 3, grading=0.0))
+    pbs = [cpt.RadiationProblem(body=body, omega=2.0, radiating_dof="Surge"),
+           cpt.DiffractionProblem(body=body, omega=2.0, wave_direction=0.3)]
+    ref = cpt.BEMSolver().solve_all(pbs, progress_bar=False)
+    new = cpt.BEMSolver(engine=fft_circulant_engine()).solve_all(pbs, progress_bar=False)
+    for r, n in zip(ref, new, strict=True):
+        for dof in ("Surge", "Heave", "Pitch"):
+            assert n.forces[dof] == pytest.approx(r.forces[dof], rel=1e-10, abs=1e-9)
 
 
 def test_omega_grid_dense_below_6():
@@ -54,6 +116,7 @@ def test_omega_grid_dense_below_6():
         omega_grid(1.0, 0.5, 10)
 
 
+@needs_capytaine
 def test_coarse_run_reads_back(coarse):
     ds, files, out = coarse
     assert [f.name for f in files] == ["buoy.nc", "buoy.1", "buoy.3", "buoy.3fk", "buoy.3sc",
@@ -87,6 +150,7 @@ def test_coarse_run_reads_back(coarse):
     assert "replaced by (X + X^T)/2" in ds.attrs["radiation_damping_symmetrised"]
 
 
+@needs_capytaine
 def test_capytaine_heave_damping_near_resonance_is_physical(coarse):
     _, _, out = coarse
     h = read_capytaine_nc(out / "buoy.nc")
@@ -201,6 +265,7 @@ def test_round_trip_of_real_data_bemio_sphere(tmp_path):
                                rtol=1e-6, atol=1e-6 * np.abs(src["excitation_force"].values).max())
 
 
+@needs_capytaine
 def test_cli_bem_coarse(tmp_path, capsys):
     rc = main(["bem", "--coarse", "--out", str(tmp_path)])
     assert rc == 0
@@ -210,25 +275,66 @@ def test_cli_bem_coarse(tmp_path, capsys):
         assert (tmp_path / name).is_file()
 
 
+@needs_capytaine
+def test_cli_bem_never_overwrites_without_force(tmp_path, capsys):
+    from floatsys.commands.bem import DEFAULT_OUT
+
+    # the default is a new folder, not the tracked data the models read
+    assert DEFAULT_OUT.resolve() != (REPO / "wamit_results" / "buoy").resolve()
+    (tmp_path / "buoy.1").write_text("keep me\n")
+    rc = main(["bem", "--coarse", "--out", str(tmp_path)])
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "would overwrite buoy.1" in err and "--force" in err
+    assert (tmp_path / "buoy.1").read_text() == "keep me\n"
+    rc = main(["bem", "--coarse", "--out", str(tmp_path / "new" / "dir"), "--force"])
+    assert rc == 0 and (tmp_path / "new" / "dir" / "buoy.nc").is_file()
+
+
+def test_mesh_study_compares_a_mesh_with_the_twice_finer_one():
+    from floatsys.bem_study import QUANTITIES, STUDY_DOFS, mesh_study
+
+    study = mesh_study(MeshSpec(24, 8, 3, grading=1.0), omegas=[1.0, 2.5])
+    assert study.fine == MeshSpec(48, 16, 6, grading=1.0)
+    assert study.panels == (24 * 19, 48 * 38)
+    assert set(study.rel_diff) == {(d, q) for d in STUDY_DOFS for q in QUANTITIES}
+    # 24 wedges are within 15 % of 48 (measured 8.7 %, pitch damping; peak-normalised); a
+    # mix-up of DOFs or of the two runs would give O(1)
+    assert 0 < study.worst < 0.15
+    assert study.passed == (study.worst <= 0.01)
+    table = study.table()
+    assert "| Pitch |" in table and "\\|X\\|" in table and ("PASS" in table or "FAIL" in table)
+
+
 def test_committed_buoy_results_read_back():
+    import xarray as xr
+
     nc = REPO / "wamit_results" / "buoy" / "buoy.nc"
     if not nc.is_file():
         pytest.skip("wamit_results/buoy/buoy.nc not generated yet (python -m floatsys bem)")
+    stem = nc.with_suffix("")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # high-frequency damping noise, reported by the reader
+        warnings.simplefilter("error")  # shipped data: read with no warning at all
         h = read_capytaine_nc(nc)
-    assert h.sizes["omega"] >= 120 and float(h["omega"].max()) >= 12.0
+        num = read_hydro(stem.with_name("buoy.1"), rho=RHO, g=G)
+    w = h["omega"].values
+    # irregular seas of Tp 4..14 s need 0.4 w_p .. 5 w_p = 0.18 .. 7.9 rad/s (floatsys.waves)
+    assert h.sizes["omega"] >= 100 and w[0] <= 0.18 and w[-1] >= 7.9
+    with xr.open_dataset(nc) as raw:
+        attrs = dict(raw.attrs)
+    # every frequency written is resolved: 8 panels (longest edge) per wavelength
+    assert 2 * math.pi * G / w[-1] ** 2 >= 8 * float(attrs["max_panel_size_m"]) * (1 - 1e-4)
+    assert attrs["method"] == "direct" and "rotation-symmetric" in attrs["mesh"]
+    # no negative diagonal damping (surge .. pitch), the radiated power is >= 0
+    b = np.einsum("kii->ki", h["radiation_damping"].values)[:, :5]
+    assert b.min() >= 0.0
     c33 = float(h["hydrostatic_stiffness"].sel(influenced_dof=H, radiating_dof=H))
     assert c33 == pytest.approx(RHO * G * math.pi * 1.25**2, rel=0.01)
-    stem = nc.with_suffix("")
     for suffix in (".1", ".3", ".hst"):
         assert stem.with_name(stem.name + suffix).is_file()
     total = sum(p.stat().st_size for p in nc.parent.iterdir())
     assert total < 2 * 1024 * 1024
     # the WAMIT numeric form holds the same numbers (7 significant digits in the text files)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        num = read_hydro(stem.with_name("buoy.1"), rho=RHO, g=G)
     for name in ("added_mass", "radiation_damping", "added_mass_inf", "added_mass_zero",
                  "hydrostatic_stiffness", "excitation_force"):
         ref = h[name].values

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from floatsys import preflight, reporting
 from floatsys.errors import FloatsysError, SimulationError, SweepError
 from floatsys.sweeps import connect, power, store, worker
 from floatsys.sweeps import grid as grid_mod
@@ -130,6 +131,22 @@ def _schema(model: Any) -> dict[str, tuple[str | None, list[str], str, str]]:
     if "eta" in outs:
         schema["measured_Hs"] = (None, [], "m", "4 std(eta) at the origin")
     return schema
+
+
+def _motion_units(ds: xr.Dataset) -> None:
+    """Per-motion unit strings (m or rad by DOF) as the coordinate ``motion_unit``, instead of
+    a prose ``units`` that unit libraries cannot read."""
+    if "motion" not in ds.dims:
+        return
+    from floatsys.conventions import DOF_POSITION_UNITS
+
+    labels = [str(v) for v in ds["motion"].values]
+    ds.coords["motion_unit"] = ("motion", [DOF_POSITION_UNITS[lab.rpartition(".")[2]]
+                                           for lab in labels])
+    for name in ("rms_motion", "max_motion"):
+        if name in ds:
+            ds[name].attrs.pop("units", None)
+            ds[name].attrs["units_by_motion"] = "motion_unit"
 
 
 def _wave_power(ds: xr.Dataset, system: Any, model: Any) -> None:
@@ -380,10 +397,10 @@ def sweep(
         Bad ``tf``/``dt``/solver options (as :func:`floatsys.simulate`).
     """
     from floatsys.models_loader import run_settings
-    from floatsys.simulation import RADIATION_METHODS, SOLVERS, time_grid
+    from floatsys.simulation import RADIATION_METHODS, SOLVERS, grid_steps
 
-    t = time_grid(tf, dt)
-    tf, dt = float(t[-1]), float(t[1] - t[0])
+    n_steps, dt = grid_steps(tf, dt)  # no grid allocated: each task's simulate checks its size
+    tf = n_steps * dt
     g = grid_mod.normalise_grid(grid)
     seed_list = _seeds(seeds)
     if radiation not in RADIATION_METHODS:
@@ -408,7 +425,12 @@ def sweep(
         raise SweepError("seeds: a ready System has one wave realisation; pass a model name or "
                          "a builder(seed=...) to sweep seeds")
 
-    probe = worker.get_system(source, seed_list[0])
+    shown: set[tuple[str, str]] = set()  # warnings shown once: main process and workers
+    try:
+        with reporting.capture() as caught:
+            probe = worker.get_system(source, seed_list[0])
+    finally:  # shown even when the build fails: they may say why
+        reporting.replay(caught, shown)
     model = probe.model("state_space" if radiation == "state_space" else "external")
     from floatsys.waves import IrregularWave
 
@@ -442,7 +464,13 @@ def sweep(
         metrics=None if metrics == "default" else metrics,
         solver_options=tuple(sorted((solver_options or {}).items())))
 
-    _dry_run(probe, model, settings)
+    try:
+        with reporting.capture() as caught:
+            _dry_run(probe, model, settings)
+    finally:
+        reporting.replay(caught, shown)
+    preflight.check_run(preflight.estimate_run(probe, n_steps, dt, solver=solver, n_outputs=len(
+        worker.needed_outputs(model))), owner="sweep")  # each task must fit
 
     out_path = None if out is None else Path(out)
     manifest = {
@@ -459,13 +487,16 @@ def sweep(
 
     bar = _progress(len(tasks), progress)
     bar.update(len(tasks) - len(pending))
+    task_warnings: list[dict[str, Any]] = []
     try:
         with _Runner(scheduler, retries) as runner:
             for rec in runner.run(pending, source, settings):
+                task_warnings.extend(rec.pop("warnings", ()))
                 records.add(rec)
                 bar.update(1)
     finally:
         bar.close()
+        reporting.replay(task_warnings, shown)  # after the bar: it is not broken up
 
     grid_attrs = {}
     for key in g:
@@ -487,6 +518,7 @@ def sweep(
     ds = store.assemble(records.records.values(), g, seed_list, _schema(model), grid_attrs,
                         attrs)
     _wave_power(ds, probe, model)
+    _motion_units(ds)
     if out_path is not None:
         store.save_dataset(ds, out_path)
     return ds

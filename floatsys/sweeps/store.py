@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from floatsys.errors import SweepError
+from floatsys.errors import FloatsysWarning, SweepError
+from floatsys.preflight import honour_umask
 
 #: Schema of the metrics: name -> (extra dimension or None, its labels, unit, description).
 Schema = Mapping[str, tuple[str | None, list[str], str, str]]
@@ -35,13 +36,14 @@ Schema = Mapping[str, tuple[str | None, list[str], str, str]]
 _SHOWN = 5
 
 
-class SweepWarning(UserWarning):
+class SweepWarning(FloatsysWarning):
     """Saved sweep records that were ignored on resume (their tasks run again)."""
 
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    honour_umask(fd)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
