@@ -307,10 +307,21 @@ class _Specialised:
     def _fold(fn: ca.Function, p: np.ndarray) -> ca.Function:
         args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
         i_p = fn.index_in("p")
-        call = list(args)
-        call[i_p] = ca.DM(p)
+        out = fn.call(args)
+        sizes = [e.numel() for e in out]
+        # parameter-only subexpressions, including calls of wave kernel Functions (e.g. the
+        # amplitudes of every component from wave.Hs and wave.Tp), are evaluated here once:
+        # a substituted number alone would leave such a call to run at every evaluation
+        expr, symbols, parametric = ca.extract_parametric(
+            ca.vertcat(*[ca.vec(e) for e in out]), args[i_p])
+        if symbols:
+            values = ca.Function("pre", [args[i_p]], [ca.vertcat(*parametric)])(ca.DM(p))
+            expr = ca.substitute(expr, ca.vertcat(*symbols), values)
+        expr = ca.substitute(expr, args[i_p], ca.DM(p))
         # cse: the system builds some terms more than once (e.g. wave kinematics per force)
-        out = [ca.cse(e) for e in fn.call(call)]
+        expr = ca.cse(expr)
+        parts = ca.vertsplit(expr, np.cumsum([0, *sizes]).tolist())
+        out = [ca.reshape(e, o.size1(), o.size2()) for e, o in zip(parts, out, strict=True)]
         return ca.Function(fn.name(), args, out, fn.name_in(), fn.name_out())
 
 
@@ -402,7 +413,9 @@ def simulate(
         Convolution path: length (s) of the radiation kernel (default 60 s).
     solver_options
         Extra options: CasADi integrator options for cvodes/idas (e.g.
-        ``{"linear_multistep_method": "adams"}``); ``{"substeps": n, "jit": bool}`` for rk4.
+        ``{"linear_multistep_method": "adams"}``); ``{"substeps": n, "jit": bool}`` for rk4;
+        ``{"quadrature": "linear" | "trapezoid"}`` for the convolution path (memory-integral
+        rule, see :mod:`floatsys.convolution`).
 
     Returns
     -------
@@ -469,10 +482,15 @@ def simulate(
     if radiation == "convolution":
         from floatsys import convolution
 
+        unknown = set(opts) - {"quadrature"}
+        if unknown:
+            raise ModelError(f"the convolution path accepts quadrature, not {sorted(unknown)}",
+                             owner="simulate", field="solver_options")
         kernel = convolution.hydro_kernel(_system_hydro(system), tuple(model.memory_dofs))
         states, mu = convolution.integrate(
             model, problem, kernel,
             kernel_length=convolution.KERNEL_LENGTH if kernel_length is None else kernel_length,
+            quadrature=opts.get("quadrature", "linear"),
         )
         evaluator(0, states, mu)
     else:
