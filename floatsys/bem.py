@@ -11,6 +11,10 @@ Capytaine's diffraction problems are undefined at omega = 0 and omega = inf; tho
 only radiation results (the limits ``added_mass_zero`` / ``added_mass_inf``). An interior lid at
 :meth:`capytaine.Mesh.lowest_lid_position` removes the irregular frequencies (a 2.5 m cylinder has
 its first one near 5.3 rad/s otherwise).
+
+The mesh is rotation-symmetric (:mod:`floatsys.bem_mesh`), so Capytaine solves one small system
+per wedge; :mod:`floatsys.bem_engine` supplies the FFT matrix-vector product that makes this
+cheap for hundreds of wedges. :mod:`floatsys.bem_study` compares a mesh with the twice finer one.
 """
 
 from __future__ import annotations
@@ -64,7 +68,7 @@ class BuoyGeometry:
 EXAMPLE_BUOY = BuoyGeometry()
 
 
-#: Default mesh of ``floatsys bem``: 128 wedges (rim arc 0.061 m: resolves omega <= 11.3 rad/s
+#: Default mesh of ``floatsys bem``: 128 wedges (rim arc 0.061 m: resolves omega <= 11.2 rad/s
 #: at 8 panels per wavelength), 41 radial and 14 side panels in sine spacing towards the bottom
 #: corner. The mesh study (wamit_results/buoy/README.md) compares it with the twice finer mesh.
 DEFAULT_MESH = MeshSpec(128, 41, 14, grading=1.0)

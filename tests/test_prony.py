@@ -289,11 +289,10 @@ def test_rm3_heave_pair_passivity_check_on_refined_grid():
 def test_example_buoy_heave_order_vs_reference():
     """DESIGN reference (2.5 m cylinder heave, matrix pencil): R² 0.9998 at order 4, 0.99999 at 6.
 
-    The project's own Capytaine run of that buoy has negative damping of 3 % of the peak at the
-    top of its band (clipped) and a low-level ringing of K that no low-order model follows: the
-    R² of this data levels off near 0.9999 (for any window length or constraint), so order 6
-    is required to reach the reference's order-4 figure, and order 4 to be within 5x of its
-    deficit.
+    The project's Capytaine run of that buoy (mesh-converged, wamit_results/buoy) gives
+    R² 0.99952 at order 4 (within 5x of the reference's deficit) and 0.99996 at order 5; asked
+    for at most 6 poles the fit keeps order 5, its best score up to 6 (the tolerance 1e-9 is
+    not met at any order, so the best-scoring order <= max_order is returned).
     """
     from conftest import REPO
 
@@ -309,8 +308,9 @@ def test_example_buoy_heave_order_vs_reference():
         r2 = {}
         for order in (4, 6):
             fit = fit_radiation(hydro, dofs=heave, max_order=order, tolerance=1e-9)
-            assert int(fit.report["order"][0, 0]) == order
+            assert int(fit.report["order"][0, 0]) <= order
             r2[order] = float(fit.report["r2_K"][0, 0])
+        assert int(fit.report["order"][0, 0]) >= 5  # order 4 alone cannot reach the reference
     assert 1 - r2[4] < 5 * (1 - 0.9998)
     assert r2[6] >= 0.9998
     assert r2[6] > r2[4]

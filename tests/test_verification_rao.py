@@ -148,11 +148,14 @@ def _rel(x: np.ndarray, ref: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------ the example buoy (Capytaine)
 #: The reference buoy (models/single_body.py) without its drag and wind (linear case), on the
-#: project's own Capytaine data; wave towards -x as the reference. Amplitude 5 cm: the weight
+#: project's own Capytaine data; wave towards -x as the reference. Amplitude 3 cm: the weight
 #: acts at the CG 0.38 m below the reference point and turns with the body (sin, not theta),
 #: so the pitch response (up to 0.9 rad/m here) must stay small for the linear truth to hold:
-#: theta <= 0.05 rad gives theta^2 / 6 < 5e-4.
-BUOY_AMPLITUDE = 0.05
+#: the cubic term moves the fundamental by theta^2 / 8, which at 5 cm (theta = 0.043 rad at
+#: 3.5 rad/s) was 2.1e-4 in surge against the state space's own fit, above FIT_TOL (measured;
+#: 4.7e-5 at 2.5 cm). Much smaller waves meet the integrator's absolute tolerance instead
+#: (heave 8e-5 at 5 cm, 1.4e-4 at 2.5 cm).
+BUOY_AMPLITUDE = 0.03
 #: nominal frequencies (heave w_n 3.17, pitch 3.70 rad/s), each moved to the nearest data
 #: frequency so that the data truth needs no interpolation (the grid is 0.056 rad/s here and
 #: linear interpolation of A, B near resonance would itself be a ~3e-4 effect)
