@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from floatsys.errors import FitError
+from floatsys.errors import FitError, FloatsysWarning
 from floatsys.hydro.irf import radiation_irf
 from floatsys.hydro.statespace import (
     RadiationFit,
@@ -42,6 +42,7 @@ from floatsys.hydro.statespace import (
 from floatsys.hydro.statespace import (
     enforce_passivity as make_passive,
 )
+from floatsys.reproducible import one_blas_thread
 
 #: Default ``1 - R²`` of K(t) per pair; see fit_radiation's ``tolerance`` for the measurements.
 DEFAULT_TOLERANCE = 1e-5
@@ -64,7 +65,7 @@ EDGE_FRACTION = 0.1
 EDGE_WIDTH = 0.2
 
 
-class FitWarning(UserWarning):
+class FitWarning(FloatsysWarning):
     """A pair did not reach the requested tolerance at max_order (the best order is kept)."""
 
 
@@ -386,6 +387,7 @@ def _score(f: PairFit) -> float:
     return max(1 - f.r2_k, 1 - f.r2_b, 0.1 * (1 - f.r2_a))
 
 
+@one_blas_thread
 def fit_radiation(
     hydro: xr.Dataset,
     *,
@@ -626,7 +628,7 @@ def fit_radiation(
             f"fit_radiation: tolerance {tolerance:g} not met (max_order={max_order}) for "
             + ", ".join(not_met) + f"{after}; the best order was kept",
             FitWarning,
-            stacklevel=2,
+            stacklevel=3,  # the caller, past the one_blas_thread wrapper
         )
     report = _report(dofs, fits, skipped, model, tolerance, iterations, irf)
     report["coupling_ratio"] = (("influenced_dof", "radiating_dof"), ratio, {
