@@ -291,11 +291,10 @@ def test_example_buoy_heave_order_vs_reference():
     """DESIGN reference (2.5 m cylinder heave, matrix pencil): R² 0.9998 at order 4, 0.99999 at 6.
 
     The reference is about the pencil itself: K(t) of the project's own Capytaine run of that
-    buoy, pencil poles of order n, residues by least squares on K with int K dt = 0. Those data
-    have negative damping of 3 % of the peak at the top of their band (clipped) and a low-level
-    ringing of K that no low-order model follows: R² levels off near 0.9999, so order 6 is
-    required to reach the reference's order-4 figure, and order 4 to be within 5x of its
-    deficit. (fit_radiation chooses its order on the in-band error of B and A instead.)
+    buoy, pencil poles of order n, residues by least squares on K with int K dt = 0. On the
+    mesh-converged data R² is 0.99952 at order 4 (within 5x of the reference's deficit) and
+    reaches the reference's order-4 figure by order 6. (fit_radiation chooses its order on the
+    in-band error of B and A instead.)
     """
     from conftest import REPO
 
