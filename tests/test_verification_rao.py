@@ -179,10 +179,10 @@ BUOY_KERNEL = 20.0
 #: trapezoid's error grows as (w_K dt)^2 whatever the wave period (measured at T = 7.8 s:
 #: 4.6e-3 in surge at dt = T / 100 = 0.078 s, 6.6e-4 at 0.04 s)
 BUOY_DT_MAX = 0.04
-#: the buoy's state space against its own fit's RAO: integrator and transient only. Measured
-#: 2.05e-4 in surge at 3.5 rad/s (|X| 1.2 cm for the 5 cm wave) on the mesh-converged data
-#: with the in-band fit (2026-12-18); the sphere keeps FIT_TOL
-BUOY_FIT_TOL = 3e-4
+#: the buoy's state space against its own fit's RAO: integrator and transient only, as the
+#: sphere (the 2.05e-4 once measured in surge at 3.5 rad/s was the pitch nonlinearity of a 5 cm
+#: wave, see BUOY_AMPLITUDE)
+BUOY_FIT_TOL = FIT_TOL
 
 
 @pytest.fixture(scope="module")
