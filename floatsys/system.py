@@ -1097,9 +1097,10 @@ class System:
                 (Signal(f"{tet.name}.elongation_rate", "m/s", "rate of the elongation"),
                  out["elongation_rate"]),
                 (Signal(f"{tet.name}.damper_power", "W",
-                        "power dissipated by the line's damper (its force while taut times "
-                        "the elongation rate)"),
-                 self._tether_damper_force(tet, out, bld.p) * out["elongation_rate"]),
+                        "power absorbed by the line's damper: (tension - taut spring force) "
+                        "x elongation rate"),
+                 self._tether_damper_force(tet, out, bld.p, bld.u[f"{tet.name}.force_input"])
+                 * out["elongation_rate"]),
             ]
         for pto in self.ptos:
             out = pto.forces(state(pto.body_a), state(pto.body_b), bld.p,
@@ -1120,23 +1121,31 @@ class System:
             ]
 
     @staticmethod
-    def _tether_damper_force(tet: Tether, out: Mapping[str, Any], p: Mapping[str, Any]) -> Any:
-        """The damper part of a tether's line force (N), as in :meth:`Tether.forces`.
+    def _tether_damper_force(tet: Tether, out: Mapping[str, Any], p: Mapping[str, Any],
+                             force_input: Any) -> Any:
+        """The force the tether's damper carries (N): the tension minus the taut spring force.
 
-        A slack line's damper acts only while taut (the same C1 step of the elongation), so
-        its power is zero while slack; near the slack limit the smoothed tension can differ
-        from spring + damper by the smoothing scale.
+        While the line is taut and its tension unclipped this is the damper law itself
+        (``c * rate``). When strong damping on retraction clips the tension to 0, the damper
+        carries the spring force back (``-spring(e)``: it absorbs the spring's stored energy);
+        a slack line (``e <= 0``) carries nothing. So the damper power
+        ``H(e) (T - spring(e) - input) * rate`` lies between 0 and ``c rate^2`` (up to the slack
+        smoothing), and its mean over a window is the line's mechanical power ``T rate`` up to
+        the change of the stored spring energy. ``H`` is the tether's C1 slack step
+        (:func:`smooth_step`).
         """
         from floatsys.connections import piecewise_linear, smooth_step
 
-        rate = out["elongation_rate"]
-        if tet.damper_table is None:
-            force = p[f"{tet.name}.damping"] * rate
+        elong = out["elongation"]
+        if tet.spring_table is None:
+            spring = p[f"{tet.name}.stiffness"] * elong
         else:
-            force = p[f"{tet.name}.damper_scale"] * piecewise_linear(rate, tet.damper_table)
-        if tet.slack:
-            force = smooth_step(out["elongation"], p[f"{tet.name}.slack_smoothing"]) * force
-        return force
+            spring = p[f"{tet.name}.spring_scale"] * piecewise_linear(elong, tet.spring_table)
+        if not tet.slack:
+            return out["tension"] - spring - force_input
+        # gated by the slack step, so a slack line's smoothing residue of tension is not counted
+        step = smooth_step(elong, p[f"{tet.name}.slack_smoothing"])
+        return step * (out["tension"] - spring - force_input)
 
     def _user(self, bld: _Build, sym_wave: Any) -> list[str]:
         kinds = []

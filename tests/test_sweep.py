@@ -301,8 +301,9 @@ def test_cli_sweep_writes_results_and_plots(tiny_model, tmp_path, capsys):
 
 def test_tether_damper_power_against_the_heave_velocity(tmp_path):
     """A pretensioned vertical tether to the seabed: its elongation rate is the heave velocity,
-    so the damper absorbs c v^2. The sweep takes the damper force as T - k e; the slack
-    smoothing changes T by ~(k eps)^2 / (4 T) = 0.01 N against c v ~ 300 N: 1e-3 tolerance."""
+    so the damper absorbs c v^2. The sweep takes the system's damper power H(e) (T - k e) e_dot
+    (trapezoidal mean); the slack smoothing changes T by ~(k eps)^2 / (4 T) = 0.01 N against
+    c v ~ 300 N: 1e-3 tolerance."""
     from floatsys import Body, RegularWave, System, Tether
     from floatsys.simulation import simulate
 
@@ -317,9 +318,10 @@ def test_tether_damper_power_against_the_heave_velocity(tmp_path):
     res = simulate(system, tf=60.0, dt=0.1, solver="rk4", parameters={"line.damping": 1e4})
     win = res["time"].values >= 24.0
     v = res["velocity"].sel(body="buoy", dof="heave").values[win]
+    t = res["time"].values[win]
     assert (res["tether_tension"].values[win] > 0).all()  # taut throughout
     got = ds["tether_damper_power"].sel({"line.damping": 1e4, "tether": "line"}).item()
-    assert got == pytest.approx(1e4 * np.mean(v**2), rel=1e-3)
+    assert got == pytest.approx(1e4 * np.trapezoid(v**2, t) / (t[-1] - t[0]), rel=1e-3)
     assert ds["absorbed_power"].sel({"line.damping": 1e4}).item() == pytest.approx(got)
     assert ds["max_tension"].sel({"line.damping": 1e4, "tether": "line"}).item() == \
         pytest.approx(res["tether_tension"].values[win].max(), rel=1e-12)

@@ -611,3 +611,23 @@ def test_tether_elongation_rate_and_damper_power():
     x = m.initial_state({"buoy.heave": -0.5, "buoy.heave_velocity": 0.3})
     assert _output(m, 0.0, x, "tether.elongation_rate") == pytest.approx(0.3)
     assert _output(m, 0.0, x, "tether.damper_power") == 0.0
+
+
+def test_tether_damper_power_while_the_tension_is_clipped():
+    """Strong damping on retraction clips the tension to 0: the damper then carries the spring
+    force back (it absorbs the spring's energy), -k e e_dot, between 0 and c e_dot^2; the old
+    definition c e_dot^2 counted power the clipped line never carried."""
+    system, _ = _reference_two_body()
+    m = system.model()
+    k = float(m.p0[m.index("parameter", "tether.stiffness")])
+    c = float(m.p0[m.index("parameter", "tether.damping")])
+    # taut (plate hangs ~1 m below its reference) and retracting fast: k e + c e_dot < 0
+    x = m.initial_state({"plate.heave": -1.0, "buoy.heave_velocity": -0.5,
+                         "plate.heave_velocity": 0.5})
+    e = _output(m, 0.0, x, "tether.elongation")
+    rate = _output(m, 0.0, x, "tether.elongation_rate")
+    assert rate == pytest.approx(-1.0) and 0 < k * e < -c * rate
+    assert _output(m, 0.0, x, "tether.tension") == pytest.approx(0.0, abs=10.0)
+    power = _output(m, 0.0, x, "tether.damper_power")
+    assert power == pytest.approx(-k * e * rate, rel=1e-3)
+    assert 0 < power < c * rate**2

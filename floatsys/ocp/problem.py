@@ -156,6 +156,9 @@ class Statement:
         ``<damper>.tension``), its derivative with respect to the damping parameter ``dF/db``
         (so that a damper adds ``b dF/db`` and absorbs ``b (dF/db)^2``; ``-v_rel`` for a PTO),
         and its relative displacement (PTO) or elongation (tether).
+    power
+        CasADi function of (t, x, u, p): the damper's absorbed power (W), the one definition
+        of :mod:`floatsys.ocp.power`.
     damping_scale
         Physical damping scale (N s/m): the parameter's nominal, or ``m_eff w`` (see
         :func:`_damping_scale`) when that is the unit default.
@@ -180,6 +183,7 @@ class Statement:
     force: ca.Function
     gain: ca.Function
     stroke: ca.Function
+    power: ca.Function
     damping_scale: float
 
 
@@ -229,8 +233,14 @@ def _parameter_vector(model: Any, overrides: Mapping[str, float]) -> np.ndarray:
 
 
 def _connection_functions(model: Any, name: str, kind: str, ic: int
-                          ) -> tuple[ca.Function, ca.Function, ca.Function]:
-    """Force, dF/db and relative displacement of a connection as functions of (t, x, u, p)."""
+                          ) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function]:
+    """Force, dF/db, relative displacement and damper power of a connection as functions of
+    (t, x, u, p).
+
+    The damper power is the project's one definition (see :mod:`floatsys.ocp.power`): for a
+    PTO ``b v_rel^2`` (``b (dF/db)^2``), for a tether its ``<name>.damper_power`` output,
+    ``H(e) (T - spring(e)) e_dot``.
+    """
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", len(model.states))
     u = ca.SX.sym("u", len(model.inputs))
@@ -243,10 +253,15 @@ def _connection_functions(model: Any, name: str, kind: str, ic: int
         raise OCPError(f"{name}: the system has no '{disp_name}' output")
     disp = y[outs.index(disp_name)]
     gain = ca.jacobian(force, p[ic])
+    if kind == "tether" and f"{name}.damper_power" in outs:
+        power = y[outs.index(f"{name}.damper_power")]
+    else:
+        power = p[ic] * gain**2
     args = [t, x, u, p]
     return (ca.Function("damper_force", args, [force]),
             ca.Function("damper_gain", args, [gain]),
-            ca.Function("damper_stroke", args, [disp]))
+            ca.Function("damper_stroke", args, [disp]),
+            ca.Function("damper_power", args, [power]))
 
 
 def _check_window(window: Any, t_period: float, periodic: bool) -> tuple[float, float]:
@@ -388,7 +403,7 @@ def state_problem(problem: Problem) -> Statement:
     if periodic:
         _check_ramped(model, p, (t_start, t_end), t_period)
 
-    force, gain, stroke = _connection_functions(model, name, kind, ic)
+    force, gain, stroke, power = _connection_functions(model, name, kind, ic)
     b_scale = _damping_scale(model, gain, p, t_period, float(model.parameters[ic].nominal))
     if control == "force":
         fallback = float(model.inputs[ii].nominal)
@@ -412,5 +427,6 @@ def state_problem(problem: Problem) -> Statement:
         window=(t_start, t_end), periodic=periodic, x0=x0, bounds=bounds, nominal=nominal,
         stroke_limit=(None if control != "force" or problem.stroke_limit is None
                       else float(problem.stroke_limit)),
-        wave_period=t_period, force=force, gain=gain, stroke=stroke, damping_scale=b_scale,
+        wave_period=t_period, force=force, gain=gain, stroke=stroke, power=power,
+        damping_scale=b_scale,
     )

@@ -167,8 +167,7 @@ def _rhs(st: Statement) -> ca.Function:
         # the damper's own law with the coefficient c (one value, or one per interval): the
         # ODE as it is, slack and smoothing included
         p_eff = ca.vertcat(p[:ic], c, p[ic + 1:])
-        g = st.gain(t, x, u, p_eff)
-        power = c * g**2
+        power = st.power(t, x, u, p_eff)
     else:
         p_eff = p
         g = st.gain(t, x, u, p)

@@ -168,7 +168,7 @@ def needed_outputs(model: Any) -> list[str]:
     wanted = [s.name.removesuffix("_velocity") for s in model.states
               if s.name.endswith("_velocity")]
     for s in model.outputs:
-        if s.name.endswith((".power", ".tension", ".elongation")):
+        if s.name.endswith((".power", ".damper_power", ".tension", ".elongation")):
             wanted.append(s.name)
     if "eta" in names:
         wanted.append("eta")
@@ -180,6 +180,15 @@ def _param(model: Any, parameters: Mapping[str, float], name: str) -> float | No
         return float(parameters[name])
     names = [s.name for s in model.parameters]
     return float(model.p0[names.index(name)]) if name in names else None
+
+
+def _trapezoid_mean(values: np.ndarray, t: np.ndarray, win: np.ndarray) -> float:
+    """Trapezoidal mean over the masked samples (a damper's power has short peaks when a line
+    snaps taut; the trapezoid of 0.01 s samples resolves its mean to ~0.1 %)."""
+    tw = t[win]
+    if tw.size < 2:
+        return float(np.mean(values[win])) if tw.size else math.nan
+    return float(np.trapezoid(values[win], tw) / (tw[-1] - tw[0]))
 
 
 def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transient: float
@@ -201,24 +210,11 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
         total += float(pto.sum())
     if "tether_tension" in ds:
         tension = ds["tether_tension"].values
-        elong = ds["tether_elongation"].values
-        damper = []
-        for j, name in enumerate(ds["tether"].values):
-            c = _param(model, parameters, f"{name}.damping")
-            k = _param(model, parameters, f"{name}.stiffness")
-            eps = _param(model, parameters, f"{name}.slack_smoothing") or 0.0
-            if c is None or k is None:
-                damper.append(math.nan)  # tabulated laws: no linear damper to evaluate
-                continue
-            # While taut, tension = k e + c rate (exactly, up to the slack smoothing), so the
-            # damper force is T - k e and its power (T - k e)^2 / c; slack (T below the
-            # smoothing scale k eps) the damper does no work.
-            taut = tension[:, j] > k * eps
-            if c <= 0.0:
-                damper.append(0.0)
-                continue
-            force = (tension[:, j] - k * elong[:, j]) * taut
-            damper.append(float(np.mean((force**2 / c)[win])))
+        # the ONE damper-power definition (floatsys.ocp.power): the system's
+        # <tether>.damper_power output, trapezoidal mean over the window
+        damper = [_trapezoid_mean(ds["tether_damper_power"].values[:, j], t, win)
+                  if "tether_damper_power" in ds else math.nan
+                  for j in range(tension.shape[1])]
         out["tether_damper_power"] = damper
         out["max_tension"] = tension[win].max(axis=0).tolist()
         total += float(np.nansum(damper))
