@@ -243,3 +243,63 @@ def test_constant_damping_in_irregular_waves_is_the_simulated_optimum(sphere) ->
     # simulation's trapezoid average at 0.05 s: measured 1e-5 apart
     assert float(res["objective"]) == pytest.approx(p_b, rel=1e-3)
     assert p_b > simulated(0.7 * b) and p_b > simulated(1.4 * b)
+
+
+def _clipped_sinusoid_power(sphere, tr, f_max: float, coeffs: np.ndarray) -> float:
+    """Mean power (W) absorbed by the periodic force clip(a cos wt + b sin wt, +-f_max) on the
+    fitted linear sphere: harmonic balance with the fit's own impedance at every harmonic
+    (V_k = (F_exc,k + F_k) / Z_k, absorbed = -mean(F v))."""
+    _, _, label, fit = sphere
+    hydro = sphere[0]
+    i = int(np.argmin(np.abs(hydro["omega"].values - tr["w"])))
+    h = hydro.isel(omega=i).sel(influenced_dof=label, radiating_dof=label)
+    c, a_inf = float(h["hydrostatic_stiffness"]), float(h["added_mass_inf"])
+    n = 256
+    wt = 2 * np.pi * np.arange(n) / n
+    force = np.clip(coeffs[0] * np.cos(wt) + coeffs[1] * np.sin(wt), -f_max, f_max)
+    fk = 2 * np.fft.rfft(force) / n  # F(t) = Re sum_k fk e^{i k w t}
+    k = np.arange(1, n // 2)
+    wk = k * tr["w"]
+    kk = np.asarray(fit.frequency_response(wk)).ravel()
+    z = kk + 1j * (wk * (MASS + a_inf) - c / wk)
+    exc = np.zeros(k.size, complex)
+    exc[0] = tr["F"]
+    v = (exc + fk[1:n // 2]) / z
+    return float(-0.5 * np.sum((fk[1:n // 2] * np.conj(v)).real))
+
+
+def test_force_limited_reactive_control_beats_the_best_clipped_sinusoid(sphere) -> None:
+    """With |F| <= F_max binding (half the unconstrained optimum's peak), the OCP holds the
+    limit at every collocation point and absorbs more than the best clipped sinusoid
+    clip(a cos wt + b sin wt, +-F_max) over all (a, b) (grid + Nelder-Mead, by harmonic balance
+    on the same fitted model: the OCP's competitor on its own terms)."""
+    from scipy.optimize import minimize
+
+    tr = _truth(sphere, 0.8)
+    period = tr["period"]
+    system = _system(sphere, period)
+    free = solve(ReactiveControl(system, window=(0.0, 2 * period)), dt=period / 30)
+    f_max = 0.5 * float(np.abs(free["ocp_force"]).max())
+    lim = solve(ReactiveControl(system, window=(0.0, 2 * period), force_limit=f_max),
+                dt=period / 30)
+    assert lim.attrs["success"]
+    assert np.abs(lim["ocp_collocation_force"]).max() <= f_max * (1 + 1e-6)
+    assert np.abs(lim["ocp_force"]).max() <= f_max * (1 + 1e-6)
+
+    def neg(ab: np.ndarray) -> float:
+        return -_clipped_sinusoid_power(sphere, tr, f_max, ab)
+
+    starts = [f_max * r * np.array([np.cos(ph), np.sin(ph)])
+              for r in (0.8, 1.2, 2.0, 4.0) for ph in np.linspace(0, 2 * np.pi, 12, endpoint=False)]
+    best = min(starts, key=neg)
+    opt = minimize(neg, best, method="Nelder-Mead", options={"xatol": 1e-3 * f_max,
+                                                             "fatol": 1e-9, "maxiter": 2000})
+    p_clipped = -float(opt.fun)
+    # the harmonic balance gives the radiation limit |F|^2 / (8 B) for the unclipped optimal
+    # force F = -F_exc conj(Z) / (2 B) (F(t) = a cos wt + b sin wt = Re(F e^{iwt}))
+    f_opt = -tr["F"] * np.conj(tr["z_fit"]) / (2 * tr["B_fit"])
+    p_free = _clipped_sinusoid_power(sphere, tr, np.inf, np.array([f_opt.real, -f_opt.imag]))
+    assert p_free == pytest.approx(abs(tr["F"]) ** 2 / (8 * tr["B_fit"]), rel=1e-9)
+    assert p_free == pytest.approx(float(free["objective"]), rel=1e-5)
+    p_ocp = float(lim["objective"])
+    assert 0 < p_clipped < p_ocp < float(free["objective"])

@@ -1,14 +1,24 @@
-"""``floatsys ocp MODEL``: optimal damping or PTO force of a model, solved on its ODE."""
+"""``floatsys ocp MODEL``: optimal damping or PTO force of a model, solved on its ODE.
+
+Exit codes: 0 converged (every check passed); 1 bad input or a failure before a result;
+:data:`EXIT_NOT_CONVERGED` (3) a result that did not converge or failed a check: it is printed
+under ``NOT CONVERGED`` as the best point found, never as an optimum.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 from typing import Any
 
 KINDS = ("constant", "time_varying", "reactive")
-#: Default horizon, in wave periods.
+#: Default periodic horizon, in wave periods.
 DEFAULT_PERIODS = 5
+#: Start-up problems: wave periods after the ramp before the window, and in the window.
+SETTLE_PERIODS, WINDOW_PERIODS = 3, 4
+#: Exit code of a result that did not converge or failed a check.
+EXIT_NOT_CONVERGED = 3
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -16,9 +26,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "ocp",
         help="optimal damping / PTO force that maximises the mean absorbed power",
-        description="Optimal control on the model's ODE (CasADi + IPOPT). In a regular wave "
-        "the optimum is the periodic steady state over a whole number of wave periods; use "
-        "--transient for a start-up from rest with the mean power taken over a window.",
+        description="Optimal control on the model's ODE. A model with a periodic steady state "
+        "is solved over whole wave periods (CasADi + IPOPT). A model without one (e.g. a "
+        "drifting, unmoored system) is detected and solved from rest over a start-up "
+        "horizon: constant damping by a log scan of simulations refined by Brent (global "
+        "over the scan), time-varying damping by collocation warm-started from that "
+        "optimum with a continuation in the slack smoothing, then re-simulated. Exit codes: "
+        f"0 converged, 1 bad input, {EXIT_NOT_CONVERGED} NOT CONVERGED (best point printed).",
     )
     p.add_argument("model", help="model name (models/<name>.py) or path to a model file")
     p.add_argument("--damper", default=None,
@@ -28,14 +42,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--bounds", nargs=2, type=float, metavar=("B_MIN", "B_MAX"), default=None,
                    help="damping bounds (N s/m); default 0 .. inf")
     p.add_argument("--horizon", type=float, default=None,
-                   help=f"horizon (s); periodic: rounded down to whole wave periods "
-                   f"(default {DEFAULT_PERIODS} periods)")
+                   help=f"horizon (s); periodic: rounded down to whole wave periods (default "
+                   f"{DEFAULT_PERIODS} periods); start-up: default ramp + "
+                   f"{SETTLE_PERIODS + WINDOW_PERIODS} periods")
     p.add_argument("--window-start", type=float, default=None,
                    help="start of the averaging window (s); periodic default: end of the wave "
-                   "ramp; transient default: half the horizon")
-    p.add_argument("--transient", action="store_true",
-                   help="start from the model's initial state at t = 0 instead of a periodic "
-                   "steady state")
+                   f"ramp; start-up default: {WINDOW_PERIODS} periods before the horizon's end")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--transient", action="store_true",
+                      help="force a start-up from the model's initial state at t = 0")
+    mode.add_argument("--periodic", action="store_true",
+                      help="force a periodic steady state (default: detected)")
     p.add_argument("--force-limit", type=float, default=None, help="reactive: |F| <= F_MAX (N)")
     p.add_argument("--stroke-limit", type=float, default=None,
                    help="reactive: |stroke| <= S_MAX (m)")
@@ -43,11 +60,15 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    choices=("collocation", "multiple_shooting", "single_shooting"),
                    default="collocation")
     p.add_argument("--dt", type=float, default=None,
-                   help="interval length (s); default: wave period / 20")
+                   help="NLP interval length (s); default: wave period / 20")
     p.add_argument("--period", type=float, default=None, help="wave period (s) for the model")
     p.add_argument("--height", type=float, default=None, help="wave height (m) for the model")
     p.add_argument("--out", metavar="RES.nc", default=None, help="write the result (NetCDF)")
     return p
+
+
+def _say(text: str) -> None:
+    print(text, flush=True)
 
 
 def _damper(system: Any, name: str | None) -> str:
@@ -57,34 +78,64 @@ def _damper(system: Any, name: str | None) -> str:
     dampers = [n[: -len(".damping")] for n in params if n.endswith(".damping")]
     if "pto" in dampers or len(dampers) != 1:
         return "pto"  # an unknown name is reported by the OCP with the list of dampers
-    print(f"damper: {dampers[0]} (the model's only damper)")
+    _say(f"damper: {dampers[0]} (the model's only damper)")
     return dampers[0]
 
 
-def _window(system: Any, problem_period: float, args: argparse.Namespace) -> tuple[float, float]:
+def _window(ramp: float, period: float, args: argparse.Namespace, periodic: bool
+            ) -> tuple[float, float]:
     from floatsys.errors import OCPError
 
-    ramp = float(getattr(getattr(system, "wave", None), "ramp_time", 0.0) or 0.0)
-    horizon = args.horizon if args.horizon is not None else DEFAULT_PERIODS * problem_period
+    if periodic:
+        horizon = args.horizon if args.horizon is not None else DEFAULT_PERIODS * period
+    else:
+        horizon = (args.horizon if args.horizon is not None
+                   else ramp + (SETTLE_PERIODS + WINDOW_PERIODS) * period)
     if not (math.isfinite(horizon) and horizon > 0):
         raise OCPError(f"horizon: {horizon!r} s must be positive")
-    if args.transient:
-        start = args.window_start if args.window_start is not None else 0.5 * horizon
+    if horizon < period * (1 - 1e-9):
+        raise OCPError(f"horizon: {horizon:g} s is shorter than one wave period ({period:g} s)")
+    ws = args.window_start
+    if ws is not None and not (math.isfinite(ws) and 0 <= ws < horizon):
+        raise OCPError(f"window-start: {ws!r} s is outside the horizon 0..{horizon:g} s")
+    if not periodic:
+        start = ws if ws is not None else max(horizon - WINDOW_PERIODS * period, horizon / 2)
+        if horizon - start < period * (1 - 1e-9):
+            raise OCPError(f"window-start: the window {start:g}..{horizon:g} s is shorter than "
+                           f"one wave period ({period:g} s)")
         return start, horizon
-    start = args.window_start if args.window_start is not None else ramp
-    n = math.floor(horizon / problem_period * (1 + 1e-9))
-    if n < 1:
-        raise OCPError(f"horizon: {horizon:g} s is shorter than one wave period "
-                       f"({problem_period:g} s)")
-    return start, start + n * problem_period
+    start = ws if ws is not None else ramp
+    n = math.floor(horizon / period * (1 + 1e-9))
+    return start, start + n * period
+
+
+def _problem(system: Any, damper: str, args: argparse.Namespace, window: tuple[float, float],
+             periodic: bool) -> Any:
+    from floatsys.errors import OCPError
+    from floatsys.ocp import OptimalDamping, ReactiveControl
+
+    x0 = None if periodic else (getattr(system, "run_defaults", {}) or {}).get("x0")
+    if args.kind == "reactive":
+        return ReactiveControl(system, pto=damper, force_limit=args.force_limit,
+                               stroke_limit=args.stroke_limit, window=window,
+                               periodic=periodic)
+    if args.force_limit is not None or args.stroke_limit is not None:
+        raise OCPError("force_limit, stroke_limit: only for --kind reactive")
+    bounds = (0.0, math.inf) if args.bounds is None else tuple(args.bounds)
+    return OptimalDamping(system, damper=damper, kind=args.kind, bounds=bounds,
+                          window=window, periodic=periodic, initial_state=x0)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``floatsys ocp``; returns the exit code."""
     from floatsys.errors import OCPError
     from floatsys.models_loader import load_model
-    from floatsys.ocp import OptimalDamping, ReactiveControl, solve
+    from floatsys.ocp import optimise
+    from floatsys.ocp.problem import state_problem
+    from floatsys.ocp.steady import periodic_steady_state
 
+    if args.bounds is not None and args.kind == "reactive":
+        raise OCPError("bounds: damping bounds do not apply to --kind reactive")
     overrides = {k: v for k, v in (("period", args.period), ("height", args.height))
                  if v is not None}
     system = load_model(args.model).build(**overrides)
@@ -94,38 +145,55 @@ def run(args: argparse.Namespace) -> int:
     if key not in names:
         raise OCPError("model: its wave has no period (still water?); the OCP needs a wave")
     period = float(model.p0[names.index(key)])
-    window = _window(system, period, args)
-    periodic = False if args.transient else None
+    ramp = float(getattr(getattr(system, "wave", None), "ramp_time", 0.0) or 0.0)
     damper = _damper(system, args.damper)
-    if args.kind == "reactive":
-        problem: Any = ReactiveControl(system, pto=damper, force_limit=args.force_limit,
-                                       stroke_limit=args.stroke_limit, window=window,
-                                       periodic=periodic)
+    # every option is checked on a start-up statement before any simulation or NLP build
+    state_problem(_problem(system, damper, args, _window(ramp, period, args, False), False))
+    if args.transient or key != "wave.period":
+        periodic = False
+    elif args.periodic:
+        periodic = True
     else:
-        if args.force_limit is not None or args.stroke_limit is not None:
-            raise OCPError("force_limit, stroke_limit: only for --kind reactive")
-        bounds = (0.0, math.inf) if args.bounds is None else tuple(args.bounds)
-        problem = OptimalDamping(system, damper=damper, kind=args.kind, bounds=bounds,
-                                 window=window, periodic=periodic)
-    res = solve(problem, transcription=args.transcription, dt=args.dt)
+        periodic, why = periodic_steady_state(system, damper, period=period, ramp=ramp)
+        if not periodic:
+            _say(f"{getattr(system, 'name', args.model)}: no periodic steady state ({why}): "
+                 "start-up from rest, mean power over a window after the ramp "
+                 "(--periodic forces a periodic problem)")
+    window = _window(ramp, period, args, periodic)
+    problem = _problem(system, damper, args, window, periodic)
+    res = optimise(problem, transcription=args.transcription, dt=args.dt, progress=_say)
+    return _report(res, system, args, damper)
+
+
+def _report(res: Any, system: Any, args: argparse.Namespace, damper: str) -> int:
     a = res.attrs
-    print(f"{getattr(system, 'name', args.model)}: {args.kind} control of {damper}, "
-          f"{a['transcription']} ({a['n_intervals']} intervals of {a['dt']:.4g} s), "
-          f"window {a['window_start']:g}..{a['window_end']:g} s"
-          f"{' (periodic)' if a['periodic'] else ''}")
+    ok = bool(a.get("success"))
+    grid = (f"{a['transcription']} ({a['n_intervals']} intervals of {a['dt']:.4g} s)"
+            if a.get("n_intervals") else str(a.get("solver", a.get("transcription"))))
+    _say(f"{getattr(system, 'name', args.model)}: {args.kind} control of {damper}, {grid}, "
+         f"window {a['window_start']:g}..{a['window_end']:g} s"
+         f"{' (periodic)' if a['periodic'] else ' (start-up from rest)'}")
+    if not ok:
+        _say(f"NOT CONVERGED ({a.get('checks', a.get('solver_status'))}); best point found:")
     if "optimal_damping" in a:
-        print(f"optimal damping: {a['optimal_damping']:.6g} N s/m")
+        _say(f"optimal damping: {a['optimal_damping']:.6g} N s/m")
     elif args.kind == "time_varying":
         b = res["ocp_damping"].values
-        print(f"damping b(t): {b.min():.6g} .. {b.max():.6g} N s/m")
+        _say(f"damping b(t): {b.min():.6g} .. {b.max():.6g} N s/m")
+        if "constant_power_W" in a:
+            _say(f"best constant: {a['constant_damping']:.6g} N s/m, "
+                 f"{a['constant_power_W']:.6g} W")
     else:
         f = res["ocp_force"].values
-        print(f"force: {f.min():.6g} .. {f.max():.6g} N")
-    print(f"mean absorbed power: {float(res['objective']):.6g} W")
-    print(f"solver: {a['solver_status']}, {a['iterations']} iterations, "
-          f"{a['wall_time_s']:.2f} s")
+        _say(f"force: {f.min():.6g} .. {f.max():.6g} N")
+    _say(f"mean absorbed power: {float(res['objective']):.6g} W")
+    _say(f"solver: {a['solver_status']}, {a['iterations']} iterations, "
+         f"{a['wall_time_s']:.2f} s")
     if args.out:
         from floatsys.results import save_results
 
-        print(f"wrote {save_results(res, args.out)}")
+        _say(f"wrote {save_results(res, args.out)}")
+    if not ok:
+        print(f"floatsys ocp: NOT CONVERGED: exit code {EXIT_NOT_CONVERGED}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
     return 0

@@ -3,7 +3,9 @@
 The problem statement (:mod:`floatsys.ocp.problem`) is kept apart from its transcription
 (:mod:`floatsys.ocp.transcription`: Legendre collocation or multiple shooting) and from the
 solve step (:mod:`floatsys.ocp.solve`), which returns a results Dataset in the schema of
-``floatsys.simulate``.
+``floatsys.simulate``. :func:`optimise` (:mod:`floatsys.ocp.driver`) is the global driver
+the CLI runs: simulation scan + Brent for a constant damping on a start-up window, collocation
+with slack-smoothing continuation for b(t), the NLP for periodic and reactive problems.
 
 Example
 -------
@@ -15,6 +17,7 @@ Example
 from __future__ import annotations
 
 from floatsys.errors import OCPError
+from floatsys.ocp.driver import optimise
 from floatsys.ocp.power import damper_power
 from floatsys.ocp.problem import OptimalDamping, ReactiveControl, state_problem
 from floatsys.ocp.solve import solve
@@ -23,6 +26,6 @@ from floatsys.ocp.solve import solve
 solve_ocp = solve
 
 __all__ = [
-    "OCPError", "OptimalDamping", "ReactiveControl", "damper_power", "solve", "solve_ocp",
-    "state_problem",
+    "OCPError", "OptimalDamping", "ReactiveControl", "damper_power", "optimise", "solve",
+    "solve_ocp", "state_problem",
 ]

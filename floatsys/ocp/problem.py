@@ -68,6 +68,11 @@ class OptimalDamping:
         Overrides of ODE parameters by name, e.g. ``{"wave.period": 8.0}``.
     b_nominal
         Scale of the damping (N s/m); default: the ``<damper>.damping`` parameter's nominal.
+    initial_time, initial_state
+        Start-up problems only: the horizon starts at ``initial_time`` (s, default 0) from
+        ``initial_state`` (the full state vector, or a mapping state name -> value over the
+        model's initial state; default: the model's initial state). Used to start a
+        time-varying OCP from a simulated state after the start-up.
     """
 
     system: Any
@@ -78,6 +83,8 @@ class OptimalDamping:
     periodic: bool | None = None
     parameters: Mapping[str, float] = field(default_factory=dict)
     b_nominal: float | None = None
+    initial_time: float = 0.0
+    initial_state: Any = None
 
 
 @dataclass(frozen=True)
@@ -338,6 +345,32 @@ def _positive_nominal(value: float | None, fallback: float, field_name: str) -> 
     return nominal
 
 
+def _initial(problem: Problem, model: Any, periodic: bool, t_start: float
+             ) -> tuple[float, np.ndarray]:
+    """Start time (s) and initial state of a start-up horizon."""
+    t_initial = float(getattr(problem, "initial_time", 0.0) or 0.0)
+    given = getattr(problem, "initial_state", None)
+    if (t_initial != 0.0 or given is not None) and periodic:
+        raise OCPError("initial_time, initial_state: only for a start-up problem "
+                       "(periodic=False)")
+    if not (math.isfinite(t_initial) and t_initial >= 0):
+        raise OCPError(f"initial_time: {t_initial!r} s must be finite and >= 0")
+    if t_start < t_initial:
+        raise OCPError(f"window: it starts at {t_start:g} s, before the horizon's start "
+                       f"(initial_time = {t_initial:g} s)")
+    default = np.asarray(model.initial_state() if hasattr(model, "initial_state") else model.x0,
+                         dtype=float)
+    if given is None:
+        return t_initial, default
+    if isinstance(given, Mapping):
+        return t_initial, np.asarray(model.initial_state(dict(given)), dtype=float)
+    x0 = np.asarray(given, dtype=float).ravel()
+    if x0.size != default.size or not np.all(np.isfinite(x0)):
+        raise OCPError(f"initial_state: expected {default.size} finite values (the model's "
+                       f"states), got {x0.size}")
+    return t_initial, x0
+
+
 def state_problem(problem: Problem) -> Statement:
     """Validate a problem against its system and return the transcription-ready statement.
 
@@ -419,11 +452,10 @@ def state_problem(problem: Problem) -> Statement:
             fallback = min(fallback, bounds[1])
         nominal = _positive_nominal(problem.b_nominal, fallback, "b_nominal")
 
-    x0 = np.asarray(model.initial_state() if hasattr(model, "initial_state") else model.x0,
-                    dtype=float)
+    t_initial, x0 = _initial(problem, model, periodic, t_start)
     return Statement(
         problem=problem, model=model, name=name, control=control, p=p, damping_index=ic,
-        input_index=ii, t0=t_start if periodic else 0.0, t_end=t_end,
+        input_index=ii, t0=t_start if periodic else t_initial, t_end=t_end,
         window=(t_start, t_end), periodic=periodic, x0=x0, bounds=bounds, nominal=nominal,
         stroke_limit=(None if control != "force" or problem.stroke_limit is None
                       else float(problem.stroke_limit)),

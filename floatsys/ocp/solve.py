@@ -249,7 +249,7 @@ def solve(
             peak = float(np.abs(c_guess).max())
             st = replace(st, nominal=peak if math.isfinite(peak) and peak > 0 else 1.0)
     else:
-        x_default = simulate_guess(st, grid, c0, t_from=0.0,
+        x_default = simulate_guess(st, grid, c0, t_from=0.0 if st.periodic else st.t0,
                                    settle_periods=SETTLE_PERIODS if st.periodic else 0)
         c_guess = np.full(grid.n, c0)
     if warm_start is not None:

@@ -151,6 +151,8 @@ class NLP:
     window_length: float
     tau: np.ndarray | None = None
     constraint_info: dict[str, ca.MX] = field(default_factory=dict)
+    #: the ODE parameters as an Opti parameter (``transcribe(..., parametric=True)``)
+    p: ca.MX | None = None
 
 
 def _rhs(st: Statement) -> ca.Function:
@@ -308,6 +310,7 @@ def transcribe(
     c_guess: np.ndarray,
     x_scale: np.ndarray,
     power_scale: float,
+    parametric: bool = False,
 ) -> NLP:
     """Build the NLP of a statement on a grid.
 
@@ -321,6 +324,10 @@ def transcribe(
         (nx,) positive state scales.
     power_scale
         Scale of the mean power (W) for the objective.
+    parametric
+        Make the ODE parameter vector an Opti parameter (``NLP.p``, set to ``st.p``) so that a
+        continuation can change a parameter (e.g. the slack smoothing) and re-solve the same
+        NLP warm-started.
     """
     if method not in TRANSCRIPTIONS:
         raise OCPError(f"transcription: {method!r} is not one of {', '.join(TRANSCRIPTIONS)}")
@@ -344,7 +351,10 @@ def transcribe(
     c = opti.variable(1, n_c)
     c_phys = st.nominal * c
     tk = grid.nodes[:-1][None, :]
-    p = ca.DM(st.p)
+    p: ca.MX | ca.DM = ca.DM(st.p)
+    if parametric:
+        p = opti.parameter(len(st.p))
+        opti.set_value(p, st.p)
     info: dict[str, ca.MX] = {}
     Xc = None
     tau = None
@@ -431,4 +441,5 @@ def transcribe(
         opti.set_initial(Xc, xc_guess / x_scale[:, None])
     return NLP(opti=opti, grid=grid, method=method, degree=degree, x_scale=x_scale, X=X, Xc=Xc,
                c=c, mean_power=mean_power, power_scale=power_scale,
-               window_length=window_length, tau=tau, constraint_info=info)
+               window_length=window_length, tau=tau, constraint_info=info,
+               p=p if parametric else None)

@@ -1,0 +1,163 @@
+"""Time-varying damping on a start-up window: the NLP stage of :func:`floatsys.ocp.optimise`.
+
+See :mod:`floatsys.ocp.continuation` for the method. This module sets the NLP up from the
+constant optimum, runs the continuation, re-simulates the optimum b(t) with
+``floatsys.simulate`` and returns the result with honest status attrs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import replace
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import xarray as xr
+
+from floatsys.ocp.problem import OptimalDamping, Statement
+
+#: Re-simulation output steps per NLP interval (the schedule is held over each).
+RESIM_SUBSTEPS = 4
+#: Seconds between two iteration progress lines.
+PROGRESS_EVERY_S = 3.0
+
+
+def _grid_from(st: Statement, h_target: float) -> tuple[Any, float]:
+    """NLP grid: whole intervals over the window, one wave period of lead before it."""
+    from floatsys.ocp.transcription import Grid
+
+    w0, w1 = st.window
+    n_win = max(2, round((w1 - w0) / h_target))
+    h = (w1 - w0) / n_win
+    n_lead = min(max(1, round(st.wave_period / h)), math.floor((w0 - st.t0) / h + 1e-9))
+    t_a = w0 - n_lead * h
+    n = n_lead + n_win
+    in_window = (np.arange(n) >= n_lead).astype(float)
+    return Grid(t_a, w1, n, in_window), t_a
+
+
+def _infeasibility(opti: ca.Opti) -> float:
+    g = np.asarray(opti.debug.value(opti.g), dtype=float).ravel()
+    lbg = np.asarray(opti.debug.value(opti.lbg), dtype=float).ravel()
+    ubg = np.asarray(opti.debug.value(opti.ubg), dtype=float).ravel()
+    v = np.maximum(np.maximum(lbg - g, g - ubg), 0.0)
+    return float(v.max()) if v.size else 0.0
+
+
+def time_varying(problem: OptimalDamping, st: Statement, scan: Any, *, h: float, degree: int,
+                 progress: Callable[[str], None], smoothing_start: float | None,
+                 ipopt_options: Mapping[str, Any] | None, resimulate: bool,
+                 t_begin: float) -> xr.Dataset:
+    """b(t) by collocation from the constant optimum ``scan`` (see the module notes)."""
+    from floatsys.ocp import continuation as cont
+    from floatsys.ocp.driver import ORDERING_TOL, RESIMULATION_TOL, TV_IPOPT, _common_attrs
+    from floatsys.ocp.solve import _dataset, _power_scale, _solution_arrays, _state_scale
+    from floatsys.ocp.transcription import transcribe
+
+    b_star = float(np.clip(scan.b_opt, *st.bounds))
+    st = replace(st, nominal=b_star if b_star > 0 else st.nominal)
+    grid, t_a = _grid_from(st, h)
+    names = [s.name for s in st.model.parameters]
+    key = f"{st.name}.slack_smoothing"
+    ie = names.index(key) if key in names else None
+    final_eps = float(st.p[ie]) if ie is not None else 0.0
+    stages = [final_eps]
+    if ie is not None and final_eps > 0:
+        stages = cont.smoothing_stages(final_eps, smoothing_start or cont.SMOOTHING_START)
+    progress(f"time-varying damping: collocation (d = {degree}) over {t_a:g}..{st.t_end:g} s, "
+             f"{grid.n} intervals of {grid.h:.4g} s, from the simulated state at {t_a:g} s "
+             f"(b = {b_star:.5g} N s/m before); slack smoothing "
+             f"{' -> '.join(f'{e:.3g}' for e in stages)} m")
+    t0 = time.perf_counter()
+    x_a = cont.integrate_to(st, b_star, st.t0, t_a, st.x0) if t_a > st.t0 else st.x0
+    st_nlp = replace(st, t0=t_a, x0=x_a)
+    st_first = st_nlp
+    if ie is not None:
+        p_first = st_nlp.p.copy()
+        p_first[ie] = stages[0]
+        st_first = replace(st_nlp, p=p_first)
+    c_guess = np.full(grid.n, b_star)
+    X, Xc = cont.exact_guess(st_first, grid, c_guess, degree, x_a)
+    x_scale = _state_scale(st_nlp, X)
+    power_scale = _power_scale(st_nlp, grid, X, c_guess)
+    nlp = transcribe(st_nlp, grid, method="collocation", degree=degree, x_guess=X,
+                     c_guess=c_guess, x_scale=x_scale, power_scale=power_scale,
+                     parametric=True)
+    nlp.opti.set_initial(nlp.Xc, Xc / x_scale[:, None])
+    last = [time.perf_counter()]
+
+    def on_iteration(i: int) -> None:
+        now = time.perf_counter()
+        if now - last[0] >= PROGRESS_EVERY_S:
+            last[0] = now
+            progress(f"    iteration {i}: P = {float(nlp.opti.debug.value(nlp.mean_power)):.6g}"
+                     f" W, infeasibility {_infeasibility(nlp.opti):.2e}")
+
+    nlp.opti.callback(on_iteration)
+    build_s = time.perf_counter() - t0
+    ipopt = {**TV_IPOPT, **{k.removeprefix("ipopt."): v for k, v in (ipopt_options or {}).items()}}
+    t1 = time.perf_counter()
+    sol, stats, history = cont.solve_stages(st_nlp, nlp, stages, ie, ipopt, progress)
+    solve_s = time.perf_counter() - t1
+    nlp.opti.callback()
+    arrays = _solution_arrays(st_nlp, nlp, sol)
+    mean_power = float(sol.value(nlp.mean_power))
+    final = history[-1]
+    ds = _dataset(st_nlp, nlp, arrays, mean_power, stats, final["success"],
+                  wall=(build_s, solve_s, time.perf_counter() - t_begin))
+    checks = []
+    if not final["success"]:
+        checks.append(f"IPOPT: {final['status']}")
+    if mean_power < scan.p_opt * (1 - ORDERING_TOL):
+        checks.append(f"time-varying {mean_power:.6g} W is below the best constant "
+                      f"{scan.p_opt:.6g} W")
+    p_resim = math.nan
+    if resimulate:
+        p_resim = resimulated_power(problem, st, grid, arrays["c"], b_star)
+        err = p_resim / mean_power - 1 if mean_power else math.inf
+        progress(f"re-simulation of b(t) with floatsys.simulate: P = {p_resim:.6g} W "
+                 f"({100 * err:+.3f} % vs the OCP)")
+        if not abs(err) <= RESIMULATION_TOL:
+            checks.append(f"re-simulated power {p_resim:.6g} W differs from the OCP's by "
+                          f"{100 * err:+.2f} % (limit {100 * RESIMULATION_TOL:g} %)")
+    ds.attrs.update({k: v for k, v in _common_attrs(st, problem).items()
+                     if k not in ("tf",)})
+    ds.attrs.update({
+        "success": not checks, "checks": "; ".join(checks) or "ok",
+        "iterations": int(sum(r["iterations"] for r in history)),
+        "iterations_final_stage": final["iterations"],
+        "continuation": "; ".join(f"{r['slack_smoothing']:.3g} m: {r['status']} "
+                                  f"({r['iterations']} it, {r['objective_W']:.6g} W)"
+                                  for r in history),
+        "constant_damping": b_star, "constant_power_W": scan.p_opt,
+        "constant_status": scan.status, "constant_simulations": scan.evaluations,
+        "nlp_start": t_a, "resimulated_power_W": p_resim,
+    })
+    return ds
+
+
+def resimulated_power(problem: OptimalDamping, st: Statement, grid: Any, c: np.ndarray,
+                      b_before: float) -> float:
+    """Mean power of b(t) re-simulated with ``floatsys.simulate`` from the start-up state.
+
+    b_before before the NLP's first node, b_k over interval k; the damping enters through the
+    input ``<damper>.damping_schedule`` of a :class:`~floatsys.ocp.metered.MeteredSystem`
+    (held per output step: :data:`RESIM_SUBSTEPS` steps per interval), the energy by its exact
+    quadrature state. cvodes at rtol 1e-8.
+    """
+    from floatsys.ocp.metered import MeteredSystem, simulated_power
+
+    dt = grid.h / RESIM_SUBSTEPS
+    n_before = round((grid.t0 - st.t0) / dt)
+    if st.t0 != 0.0 or abs(n_before * dt - (grid.t0 - st.t0)) > 1e-9 * max(1.0, grid.t0):
+        # the schedule must switch on output times from t = 0
+        raise ValueError("the NLP start must lie on the re-simulation grid from t = 0")
+    sched = np.concatenate([np.full(n_before, b_before), np.repeat(c, RESIM_SUBSTEPS),
+                            [c[-1]]])
+    metered = MeteredSystem(problem.system, st.name, scheduled=True)
+    p, _ = simulated_power(metered, tf=st.t_end, dt=dt, window=st.window, damping=sched,
+                           x0=st.x0, parameters=dict(problem.parameters), rtol=1e-8)
+    return p
