@@ -66,3 +66,66 @@ def test_bad_input_is_a_clear_error(model_file, capsys, argv, field) -> None:
     code = main(["ocp", str(model_file), *argv])
     assert code == 1
     assert field in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "field"),
+    [(["--bounds", "-1", "5"], "bounds"), (["--window-start", "9", "--horizon", "4"],
+                                           "window-start"),
+     (["--dt", "1e-7", "--horizon", "4"], "dt"), (["--horizon", "1e7"], "horizon")],
+)
+def test_more_bad_input_is_refused_before_building(model_file, capsys, argv, field) -> None:
+    code = main(["ocp", str(model_file), *argv])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert field in err
+    if field in ("dt", "horizon") and "decision variables" in err:
+        assert "GiB" in err
+
+
+def test_size_check_names_the_estimate() -> None:
+    from floatsys.errors import OCPError
+    from floatsys.ocp.sizing import check_size
+
+    n_var, memory = check_size(53, 40.0, 0.4, "collocation", 3, True)
+    assert n_var == 53 * 101 + 53 * 100 * 3 + 100 and memory > 0
+    with pytest.raises(OCPError, match="decision variables.*dt about"):
+        check_size(53, 80.0, 1e-6, "collocation", 3, True)
+
+
+def test_not_converged_is_printed_and_exits_3(model_file, capsys, monkeypatch) -> None:
+    import floatsys.ocp as ocp_pkg
+
+    real = ocp_pkg.optimise
+
+    def capped(problem, **kw):
+        res = real(problem, **kw, ipopt_options={"max_iter": 1})
+        return res
+
+    monkeypatch.setattr(ocp_pkg, "optimise", capped)
+    code = main(["ocp", str(model_file), "--horizon", "4"])
+    out = capsys.readouterr()
+    assert code == ocp_command.EXIT_NOT_CONVERGED
+    assert "NOT CONVERGED" in out.out and "best point found" in out.out
+    assert "optimal damping" in out.out and "exit code 3" in out.err
+
+
+def test_model_without_damper_is_a_clear_error(tmp_path, capsys) -> None:
+    path = tmp_path / "nodamper.py"
+    path.write_text(textwrap.dedent("""
+        from tests.test_ocp import HeaveDouble
+
+        class NoDamper(HeaveDouble):
+            def __init__(self):
+                super().__init__()
+                for i, s in enumerate(self.parameters):
+                    if s.name == "pto.damping":
+                        self.parameters[i] = type(s)("pto.gain", s.unit, start=s.start)
+
+        def build(**_):
+            return NoDamper()
+    """))
+    code = main(["ocp", str(path)])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "damper" in err and "none" in err

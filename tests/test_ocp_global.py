@@ -1,0 +1,88 @@
+"""The global OCP driver on the two-body example (buoy + plate on a slack tether, unmoored).
+
+Relative truths only (the buoy's hydro data and fit may change): the scan + Brent optimum is
+the best of a dense simulated scan, the time-varying optimum is at least the best constant
+and its b(t) re-simulated with ``floatsys.simulate`` gives the OCP's power. Short settings:
+a start-up window of 2 periods after one period of settling (the CLI default is 4 after 3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from floatsys.models_loader import load_model
+from floatsys.ocp import OptimalDamping, optimise
+from floatsys.ocp.driver import RESIMULATION_TOL, scan_range, sim_step
+from floatsys.ocp.metered import MeteredSystem, simulated_power
+from floatsys.ocp.problem import state_problem
+from floatsys.ocp.scan import bracket_and_refine
+from floatsys.ocp.steady import periodic_steady_state
+
+PERIOD, RAMP = 8.0, 24.0
+
+
+@pytest.fixture(scope="module")
+def two_body():
+    return load_model("two_body").build()
+
+
+def _problem(system, kind: str, window: tuple[float, float]) -> OptimalDamping:
+    return OptimalDamping(system, damper="tether", kind=kind, window=window, periodic=False,
+                          initial_state=system.run_defaults.get("x0"))
+
+
+def test_two_body_has_no_periodic_steady_state(two_body) -> None:
+    periodic, why = periodic_steady_state(two_body, "tether", period=PERIOD, ramp=RAMP)
+    assert not periodic
+    assert "surge" in why and "no restoring force" in why
+
+
+def test_constant_damping_is_the_best_of_a_dense_simulated_scan(two_body) -> None:
+    window = (RAMP + PERIOD, RAMP + 3 * PERIOD)
+    problem = _problem(two_body, "constant", window)
+    res = optimise(problem, per_decade=4)
+    assert res.attrs["success"], res.attrs["checks"]
+    assert res.attrs["solver_status"] == "Brent_Converged"
+    b_opt, p_opt = res.attrs["optimal_damping"], float(res["objective"])
+    st = state_problem(problem)
+    lo, hi = scan_range(st)
+    metered = MeteredSystem(two_body, "tether")
+    dt = sim_step(window[1], window[0])
+    dense = np.geomspace(lo, hi, 49)
+    powers = np.array([simulated_power(metered, tf=window[1], dt=dt, window=window, damping=b,
+                                       x0=st.x0)[0] for b in dense])
+    # equal to the best of the dense scan within 0.2 % (a finer optimum may be above it)
+    assert abs(p_opt / powers.max() - 1) <= 2e-3, (b_opt, p_opt, dense[powers.argmax()],
+                                                   powers.max())
+    assert p_opt >= powers.max() * (1 - 1e-9) or abs(p_opt / powers.max() - 1) <= 2e-3
+    # the result is the simulation at the optimum, measured alike
+    assert res.attrs["check_power_W"] == pytest.approx(p_opt, rel=1e-9)
+    assert "tether_tension" in res and res.sizes["scan"] == res.attrs["iterations"]
+
+
+def test_time_varying_beats_the_constant_and_resimulates(two_body) -> None:
+    window = (RAMP + PERIOD, RAMP + 2 * PERIOD)
+    res = optimise(_problem(two_body, "time_varying", window), per_decade=4)
+    a = res.attrs
+    assert a["success"], a["checks"]
+    assert a["solver_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    p_tv = float(res["objective"])
+    assert p_tv >= a["constant_power_W"] * (1 - 1e-3)
+    assert abs(a["resimulated_power_W"] / p_tv - 1) <= RESIMULATION_TOL
+    assert a["iterations"] > 0 and "0.001 m" in a["continuation"]
+    b = res["ocp_damping"].values
+    assert b.min() >= 0.0
+
+
+def test_scan_finds_the_higher_of_two_peaks() -> None:
+    """A narrow high peak and a broad low one: the grid brackets the high one and Brent
+    resolves it to the tolerance, where a local method started on the broad peak stays."""
+    def power(b: float) -> float:
+        u = np.log10(b)
+        return 1.0 * np.exp(-((u - 3.0) / 0.5) ** 2) + 1.3 * np.exp(-((u - 4.5) / 0.12) ** 2)
+
+    res = bracket_and_refine(power, 1e2, 1e6, per_decade=8)
+    assert res.converged
+    assert res.b_opt == pytest.approx(10**4.5, rel=2e-3)
+    assert res.p_opt == pytest.approx(1.3, rel=1e-6)
