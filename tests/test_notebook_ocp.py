@@ -1,7 +1,8 @@
 """Execute notebooks/optimal_tether_damping.ipynb with the short settings (nbclient).
 
-The notebook asserts its own consistency (OCP optimum vs the simulation sweep and vs a
-simulation at the optimum, time-varying >= constant); this test runs it and reads its summary.
+The notebook asserts its own consistency; this test runs it and checks its summary again:
+both optimisations converged, the constant optimum is the best of the simulated power curve,
+time-varying >= constant, and the re-simulated b(t) gives the OCP's power.
 """
 
 from __future__ import annotations
@@ -29,5 +30,8 @@ def test_notebook_runs_with_short_settings(monkeypatch) -> None:
              for o in c.get("outputs", []) if o.get("output_type") == "stream"]
     line = next(t for t in texts if t.startswith("{'b_opt'"))
     summary = ast.literal_eval(line.strip())
-    assert 0 < summary["b_opt"] <= 1e5
-    assert summary["P_time_varying"] >= summary["P_opt"] * (1 - 1e-3)
+    assert summary["constant_converged"] and summary["tv_converged"], summary
+    assert summary["tv_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert summary["P_opt"] >= summary["P_curve_max"] * (1 - 2e-3)
+    assert summary["P_time_varying"] >= summary["P_tv_constant"] * (1 - 1e-3)
+    assert abs(summary["P_resimulated"] / summary["P_time_varying"] - 1) <= 5e-3

@@ -89,7 +89,7 @@ def test_size_check_names_the_estimate() -> None:
 
     n_var, memory = check_size(53, 40.0, 0.4, "collocation", 3, True)
     assert n_var == 53 * 101 + 53 * 100 * 3 + 100 and memory > 0
-    with pytest.raises(OCPError, match="decision variables.*dt about"):
+    with pytest.raises(OCPError, match=r"decision variables.*dt about"):
         check_size(53, 80.0, 1e-6, "collocation", 3, True)
 
 

@@ -116,7 +116,7 @@ def time_varying(problem: OptimalDamping, st: Statement, scan: Any, *, h: float,
                       f"{scan.p_opt:.6g} W")
     p_resim = math.nan
     if resimulate:
-        p_resim = resimulated_power(problem, st, grid, arrays["c"], b_star)
+        p_resim, _ = resimulate_schedule(problem, st, grid, arrays["c"], b_star)
         err = p_resim / mean_power - 1 if mean_power else math.inf
         progress(f"re-simulation of b(t) with floatsys.simulate: P = {p_resim:.6g} W "
                  f"({100 * err:+.3f} % vs the OCP)")
@@ -139,25 +139,60 @@ def time_varying(problem: OptimalDamping, st: Statement, scan: Any, *, h: float,
     return ds
 
 
-def resimulated_power(problem: OptimalDamping, st: Statement, grid: Any, c: np.ndarray,
-                      b_before: float) -> float:
+def resimulate_schedule(problem: OptimalDamping, st: Statement, grid: Any, c: np.ndarray,
+                        b_before: float, outputs: Any = None) -> tuple[float, xr.Dataset]:
     """Mean power of b(t) re-simulated with ``floatsys.simulate`` from the start-up state.
 
     b_before before the NLP's first node, b_k over interval k; the damping enters through the
     input ``<damper>.damping_schedule`` of a :class:`~floatsys.ocp.metered.MeteredSystem`
     (held per output step: :data:`RESIM_SUBSTEPS` steps per interval), the energy by its exact
-    quadrature state. cvodes at rtol 1e-8.
+    quadrature state; cvodes at rtol 1e-8.
+
+    Returns
+    -------
+    (float, xarray.Dataset)
+        The mean power over the window (W) and the simulation.
     """
+    from floatsys.errors import OCPError
     from floatsys.ocp.metered import MeteredSystem, simulated_power
 
     dt = grid.h / RESIM_SUBSTEPS
     n_before = round((grid.t0 - st.t0) / dt)
     if st.t0 != 0.0 or abs(n_before * dt - (grid.t0 - st.t0)) > 1e-9 * max(1.0, grid.t0):
-        # the schedule must switch on output times from t = 0
-        raise ValueError("the NLP start must lie on the re-simulation grid from t = 0")
+        raise OCPError("window: the NLP start must lie on the re-simulation grid from t = 0")
     sched = np.concatenate([np.full(n_before, b_before), np.repeat(c, RESIM_SUBSTEPS),
                             [c[-1]]])
     metered = MeteredSystem(problem.system, st.name, scheduled=True)
-    p, _ = simulated_power(metered, tf=st.t_end, dt=dt, window=st.window, damping=sched,
-                           x0=st.x0, parameters=dict(problem.parameters), rtol=1e-8)
-    return p
+    return simulated_power(metered, tf=st.t_end, dt=dt, window=st.window, damping=sched,
+                           x0=st.x0, parameters=dict(problem.parameters), rtol=1e-8,
+                           outputs=outputs)
+
+
+def resimulate(problem: OptimalDamping, result: xr.Dataset, outputs: Any = "all"
+               ) -> tuple[float, xr.Dataset]:
+    """Re-simulate a time-varying result of :func:`floatsys.ocp.optimise` with ``simulate``.
+
+    Parameters
+    ----------
+    problem
+        The problem that gave ``result``.
+    result
+        Its result (attrs ``nlp_start``, ``constant_damping``; ``ocp_damping``).
+    outputs
+        Outputs of the simulation (default all).
+
+    Returns
+    -------
+    (float, xarray.Dataset)
+        The re-simulated mean power over the window (W) and the simulation.
+    """
+    from floatsys.ocp.problem import state_problem
+    from floatsys.ocp.transcription import Grid
+
+    st = state_problem(problem)
+    t = result["time"].values
+    n = t.size - 1
+    grid = Grid(float(t[0]), float(t[-1]), n, np.zeros(n))
+    c = np.asarray(result["ocp_damping"].values, dtype=float)[:-1]
+    return resimulate_schedule(problem, st, grid, c, float(result.attrs["constant_damping"]),
+                               outputs)

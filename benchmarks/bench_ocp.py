@@ -1,0 +1,148 @@
+"""OCP benchmark: one table of wall time, iterations and power (``python benchmarks/bench_ocp.py``).
+
+Rows: the OES sphere in heave (periodic steady state, omega 0.8 rad/s, 2 periods, 30 intervals
+per period): constant damping, time-varying damping (bounds 0 .. |Z|/2 so the bound binds),
+unconstrained reactive control and reactive control with |F| <= half the unconstrained peak;
+the two-body example with the CLI defaults (start-up from rest, window 48..80 s): constant
+damping (simulation scan + Brent) and time-varying damping (collocation + continuation); RM3
+constant PTO damping (periodic, 5 periods) when ``rm3.out`` is present.
+
+"iterations" is IPOPT's iteration count for NLP rows and the number of simulations for the
+scan rows. Wall times include building the NLP but not the System (radiation fit), which is
+printed separately. The machine is shared: CPU time is printed beside the wall time.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+DATA = Path(os.environ.get("FLOATSYS_SHARED_DATA", ROOT.parent / "shared" / "data"))
+SPHERE = (DATA / "WEC-Sim_Applications" / "_Common_Input_Files" / "Sphere" / "hydroData"
+          / "sphere.out")
+RM3 = DATA / "WEC-Sim" / "examples" / "BEMIO" / "WAMIT" / "RM3" / "rm3.out"
+
+
+def _timed(fn: Any) -> tuple[Any, float, float]:
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w0, time.process_time() - c0
+
+
+def _sphere_system(period: float) -> Any:
+    import floatsys as fs
+    from floatsys.bodies import Body
+    from floatsys.connections import LinearPTO
+    from floatsys.system import System
+    from floatsys.waves import RegularWave
+
+    hydro = fs.read_hydro(SPHERE, rho=1000.0)
+    name = str(hydro["body"].values[0])
+    fit = fs.fit_radiation(hydro, dofs=[f"{name}.heave"], tolerance=1e-5, max_order=12)
+    body = Body("sphere", mass=261.8e3, hydro_body=name, active_dofs=("heave",))
+    wave = RegularWave(1.0, period, ramp_time=0.0, g=hydro.attrs["g"])
+    return System([body], hydro=hydro, radiation_fit=fit, wave=wave,
+                  ptos=[LinearPTO("pto", "sphere")], name="oes_sphere")
+
+
+def _row(case: str, res: Any, wall: float, cpu: float) -> dict[str, Any]:
+    a = res.attrs
+    return {"case": case, "wall": wall, "cpu": cpu, "iterations": a.get("iterations"),
+            "power": float(res["objective"]), "status": a.get("solver_status"),
+            "success": bool(a.get("success")), "extra": a.get("optimal_damping", "")}
+
+
+def sphere_rows() -> list[dict[str, Any]]:
+    import numpy as np
+
+    from floatsys.ocp import OptimalDamping, ReactiveControl, solve
+
+    omega = 0.8
+    period = 2 * np.pi / omega
+    system, build_s, _ = _timed(lambda: _sphere_system(period))
+    system.model("state_space")
+    print(f"sphere system built in {build_s:.1f} s")
+    win, dt = (0.0, 2 * period), period / 30
+    rows = []
+    const, w, c = _timed(lambda: solve(OptimalDamping(system, window=win), dt=dt))
+    rows.append(_row("sphere constant", const, w, c))
+    b_opt = const.attrs["optimal_damping"]
+    tv, w, c = _timed(lambda: solve(OptimalDamping(system, kind="time_varying",
+                                                   bounds=(0.0, 0.5 * b_opt), window=win),
+                                    dt=dt))
+    rows.append(_row("sphere time-varying (b <= b_opt/2)", tv, w, c))
+    free, w, c = _timed(lambda: solve(ReactiveControl(system, window=win), dt=dt))
+    rows.append(_row("sphere reactive", free, w, c))
+    f_max = 0.5 * float(np.abs(free["ocp_force"]).max())
+    lim, w, c = _timed(lambda: solve(ReactiveControl(system, window=win, force_limit=f_max),
+                                     dt=dt))
+    rows.append(_row(f"sphere reactive |F| <= {f_max:.3g} N", lim, w, c))
+    return rows
+
+
+def two_body_rows() -> list[dict[str, Any]]:
+    from floatsys.models_loader import load_model
+    from floatsys.ocp import OptimalDamping, optimise
+
+    system, build_s, _ = _timed(lambda: load_model("two_body").build())
+    system.model("state_space")
+    print(f"two_body system built in {build_s:.1f} s")
+    x0 = system.run_defaults.get("x0")
+    win = (48.0, 80.0)  # the CLI default: ramp 24 s + 3 periods, then 4 periods of 8 s
+    rows = []
+    for kind in ("constant", "time_varying"):
+        problem = OptimalDamping(system, damper="tether", kind=kind, window=win,
+                                 periodic=False, initial_state=x0)
+        res, w, c = _timed(lambda p=problem: optimise(p))
+        row = _row(f"two_body {kind.replace('_', '-')}", res, w, c)
+        if kind == "time_varying":
+            row["extra"] = (f"const {res.attrs['constant_power_W']:.6g} W; re-sim "
+                            f"{res.attrs['resimulated_power_W']:.6g} W; {res.attrs['checks']}")
+        rows.append(row)
+    return rows
+
+
+def rm3_rows() -> list[dict[str, Any]]:
+    from floatsys.models_loader import load_model
+    from floatsys.ocp import OptimalDamping, optimise
+
+    if not RM3.exists():
+        return [{"case": "rm3 constant", "skip": f"skipped: {RM3} not found"}]
+    system, build_s, _ = _timed(lambda: load_model("rm3").build(hydro_path=RM3))
+    system.model("state_space")
+    print(f"rm3 system built in {build_s:.1f} s")
+    period = 8.0
+    ramp = float(system.wave.ramp_time)
+    problem = OptimalDamping(system, damper="pto", window=(ramp, ramp + 5 * period))
+    res, w, c = _timed(lambda: optimise(problem))
+    return [_row("rm3 constant (periodic)", res, w, c)]
+
+
+def main() -> int:
+    warnings.simplefilter("ignore")
+    rows = sphere_rows() + two_body_rows() + rm3_rows()
+    print()
+    print("| case | wall s | CPU s | iterations | power W | status | note |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        if "skip" in r:
+            print(f"| {r['case']} | - | - | - | - | {r['skip']} | |")
+            continue
+        extra = r["extra"]
+        if isinstance(extra, float):
+            extra = f"b = {extra:.6g} N s/m"
+        status = r["status"] + ("" if r["success"] else " (NOT CONVERGED)")
+        print(f"| {r['case']} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['iterations']} | "
+              f"{r['power']:.6g} | {status} | {extra} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
