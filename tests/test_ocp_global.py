@@ -49,13 +49,19 @@ def test_constant_damping_is_the_best_of_a_dense_simulated_scan(two_body) -> Non
     lo, hi = scan_range(st)
     metered = MeteredSystem(two_body, "tether")
     dt = sim_step(window[1], window[0])
+    def scan(bs: np.ndarray) -> np.ndarray:
+        return np.array([simulated_power(metered, tf=window[1], dt=dt, window=window,
+                                         damping=b, x0=st.x0)[0] for b in bs])
+
+    # dense over the whole range (any other peak), then dense around its best point
     dense = np.geomspace(lo, hi, 49)
-    powers = np.array([simulated_power(metered, tf=window[1], dt=dt, window=window, damping=b,
-                                       x0=st.x0)[0] for b in dense])
+    powers = scan(dense)
+    best = dense[powers.argmax()]
+    fine = np.geomspace(best / 1.2, best * 1.2, 17)
+    dense, powers = np.append(dense, fine), np.append(powers, scan(fine))
     # equal to the best of the dense scan within 0.2 % (a finer optimum may be above it)
     assert abs(p_opt / powers.max() - 1) <= 2e-3, (b_opt, p_opt, dense[powers.argmax()],
                                                    powers.max())
-    assert p_opt >= powers.max() * (1 - 1e-9) or abs(p_opt / powers.max() - 1) <= 2e-3
     # the result is the simulation at the optimum, measured alike
     assert res.attrs["check_power_W"] == pytest.approx(p_opt, rel=1e-9)
     assert "tether_tension" in res and res.sizes["scan"] == res.attrs["iterations"]

@@ -40,9 +40,13 @@ SCAN_DECADES = 1.5
 #: Output step target of the simulations (s); the energy is exact, the step only places the
 #: window ends on output times.
 SIM_DT = 0.1
-#: IPOPT options of the time-varying stages.
+#: IPOPT options of the time-varying stages. The first iterate is the constant optimum's
+#: exact trajectory, so the barrier starts small and the bounds do not push it away (on the
+#: short two-body window: stage 1 converged in 77 iterations, the defaults mu_init = 0.1,
+#: bound_push = 1e-2 had not after 112).
 TV_IPOPT: dict[str, Any] = {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 400,
-                            "mumps_permuting_scaling": 0, "mumps_scaling": 0}
+                            "mumps_permuting_scaling": 0, "mumps_scaling": 0,
+                            "mu_init": 1e-3, "bound_push": 1e-8, "bound_frac": 1e-8}
 
 Progress = Callable[[str], None]
 

@@ -59,6 +59,13 @@ def time_varying(problem: OptimalDamping, st: Statement, scan: Any, *, h: float,
 
     b_star = float(np.clip(scan.b_opt, *st.bounds))
     st = replace(st, nominal=b_star if b_star > 0 else st.nominal)
+    if not math.isfinite(st.bounds[1]):
+        # an unbounded b(t) drives IPOPT to stiff, locked-line dampings far outside what the
+        # interval length resolves: cap it at the top of the constant scan
+        b_cap = float(scan.grid[-1])
+        progress(f"time-varying damping: b(t) <= {b_cap:.4g} N s/m (the top of the constant "
+                 "scan; give finite bounds to change it)")
+        st = replace(st, bounds=(st.bounds[0], b_cap))
     grid, t_a = _grid_from(st, h)
     names = [s.name for s in st.model.parameters]
     key = f"{st.name}.slack_smoothing"
