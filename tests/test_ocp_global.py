@@ -1,9 +1,10 @@
 """The global OCP driver on the two-body example (buoy + plate on a slack tether, unmoored).
 
 Relative truths only (the buoy's hydro data and fit may change): the scan + Brent optimum is
-the best of a dense simulated scan, the time-varying optimum is at least the best constant
-and its b(t) re-simulated with ``floatsys.simulate`` gives the OCP's power. Short settings:
-a start-up window of 2 periods after one period of settling (the CLI default is 4 after 3).
+the best of a dense simulated scan. Short settings: a start-up window of 2 periods after one
+period of settling (the CLI default is 4 after 3). The time-varying checks (converged,
+>= the best constant, re-simulated power = OCP power) run in tests/test_notebook_ocp.py with
+the notebook's short settings (one IPOPT continuation of a few minutes is enough per suite).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import pytest
 
 from floatsys.models_loader import load_model
 from floatsys.ocp import OptimalDamping, optimise
-from floatsys.ocp.driver import RESIMULATION_TOL, scan_range, sim_step
+from floatsys.ocp.driver import scan_range, sim_step
 from floatsys.ocp.metered import MeteredSystem, simulated_power
 from floatsys.ocp.problem import state_problem
 from floatsys.ocp.scan import bracket_and_refine
@@ -59,26 +60,14 @@ def test_constant_damping_is_the_best_of_a_dense_simulated_scan(two_body) -> Non
     best = dense[powers.argmax()]
     fine = np.geomspace(best / 1.2, best * 1.2, 17)
     dense, powers = np.append(dense, fine), np.append(powers, scan(fine))
-    # equal to the best of the dense scan within 0.2 % (a finer optimum may be above it)
-    assert abs(p_opt / powers.max() - 1) <= 2e-3, (b_opt, p_opt, dense[powers.argmax()],
-                                                   powers.max())
+    # not below the best of the dense scan by more than 0.2 %; above it only by what the dense
+    # grid's step (1.2 % in b near the peak, a rough curve there) can miss (measured +0.27 %)
+    info = (b_opt, p_opt, dense[powers.argmax()], powers.max())
+    assert p_opt >= powers.max() * (1 - 2e-3), info
+    assert p_opt <= powers.max() * (1 + 1e-2), info
     # the result is the simulation at the optimum, measured alike
     assert res.attrs["check_power_W"] == pytest.approx(p_opt, rel=1e-9)
     assert "tether_tension" in res and res.sizes["scan"] == res.attrs["iterations"]
-
-
-def test_time_varying_beats_the_constant_and_resimulates(two_body) -> None:
-    window = (RAMP + PERIOD, RAMP + 2 * PERIOD)
-    res = optimise(_problem(two_body, "time_varying", window), per_decade=4)
-    a = res.attrs
-    assert a["success"], a["checks"]
-    assert a["solver_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-    p_tv = float(res["objective"])
-    assert p_tv >= a["constant_power_W"] * (1 - 1e-3)
-    assert abs(a["resimulated_power_W"] / p_tv - 1) <= RESIMULATION_TOL
-    assert a["iterations"] > 0 and "0.001 m" in a["continuation"]
-    b = res["ocp_damping"].values
-    assert b.min() >= 0.0
 
 
 def test_scan_finds_the_higher_of_two_peaks() -> None:

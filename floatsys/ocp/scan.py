@@ -4,7 +4,8 @@ The mean power of a slack-tethered system is not a smooth, unimodal function of 
 (the line snaps and goes slack; the two-body example's curve has two peaks), so a gradient
 method alone lands in whichever local optimum is nearest its start. Here the power is
 evaluated by simulation (:mod:`floatsys.ocp.metered`) on a log grid over the search range,
-the grid's best point brackets the optimum with its two neighbours, and Brent's method
+the grid's best point brackets the optimum with its two neighbours, a fine log grid over that
+bracket narrows it (the curve is rough near its peak), and Brent's method
 (golden section + parabolic steps, :func:`scipy.optimize.minimize_scalar` ``"bounded"``) on
 log b refines it inside the bracket. The returned optimum is the best of ALL evaluations, so
 it is never below the grid's best point. An optimum on the edge of the range extends the grid
@@ -26,6 +27,8 @@ from floatsys.errors import OCPError
 POINTS_PER_DECADE = 6
 #: Relative resolution of b at which Brent stops (the power error is ~ its square).
 REL_TOL = 1e-3
+#: Points of the fine grid over the coarse bracket (two coarse steps).
+FINE_POINTS = 17
 #: Decades the grid may grow past an edge where the optimum sits.
 MAX_EXTENSIONS = 2
 
@@ -160,6 +163,14 @@ def bracket_and_refine(
             b_lo = grid[0]
         else:
             b_hi = grid[-1]
+    if i not in (0, grid.size - 1):
+        # the power of a snapping line is rough near its peak (two-body, short window: a local
+        # maximum 1.2 % below the best one inside one coarse bracket): a fine grid over the
+        # bracket first, Brent between the fine grid's neighbours of its best point
+        fine = np.geomspace(b_lo, b_hi, FINE_POINTS)
+        fine_values = np.array([evaluate(b) for b in fine])
+        j = int(np.argmax(fine_values))
+        b_lo, b_hi = fine[max(j - 1, 0)], fine[min(j + 1, fine.size - 1)]
     res = minimize_scalar(lambda u: -evaluate(math.exp(u)),
                           bounds=(math.log(b_lo), math.log(b_hi)), method="bounded",
                           options={"xatol": rel_tol, "maxiter": 60})
