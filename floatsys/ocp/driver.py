@@ -29,6 +29,7 @@ import xarray as xr
 
 from floatsys.errors import OCPError
 from floatsys.ocp.problem import OptimalDamping, Problem, Statement, state_problem
+from floatsys.results import netcdf_attrs
 
 #: Relative gap accepted between the OCP's power and the re-simulated power of its b(t).
 RESIMULATION_TOL = 5e-3
@@ -142,12 +143,13 @@ def _constant_dataset(st: Statement, problem: OptimalDamping, scan: Any, metered
     ds.attrs.update({
         "solver": "simulation scan + Brent", "transcription": "simulation",
         "optimal_damping": scan.b_opt, "objective_W": scan.p_opt,
-        "solver_status": scan.status, "success": bool(scan.converged),
+        "solver_status": scan.status, "success": int(scan.converged),
         "iterations": scan.evaluations, "bracket_lower": scan.bracket[0],
         "bracket_upper": scan.bracket[1], "dt": dt, "n_intervals": 0, "degree": 0,
         "check_power_W": p_check, "wall_time_s": time.perf_counter() - t_begin,
         "checks": "; ".join(scan.notes) or "ok",
     })
+    ds.attrs = netcdf_attrs(ds.attrs)
     return ds
 
 
@@ -156,7 +158,7 @@ def _common_attrs(st: Statement, problem: Any) -> dict[str, Any]:
         "model": getattr(problem.system, "name", ""), "ocp_problem": type(problem).__name__,
         "ocp_element": st.name, "ocp_kind": getattr(problem, "kind", "reactive"),
         "window_start": st.window[0], "window_end": st.window[1], "tf": st.t_end,
-        "periodic": st.periodic, "wave_period": st.wave_period,
+        "periodic": int(st.periodic), "wave_period": st.wave_period,
         "bounds_lower": st.bounds[0], "bounds_upper": st.bounds[1],
     }
 

@@ -18,6 +18,7 @@ import numpy as np
 import xarray as xr
 
 from floatsys.ocp.problem import OptimalDamping, Statement
+from floatsys.results import netcdf_attrs
 
 #: Re-simulation output steps per NLP interval (the schedule is held over each).
 RESIM_SUBSTEPS = 4
@@ -133,7 +134,7 @@ def time_varying(problem: OptimalDamping, st: Statement, scan: Any, *, h: float,
     ds.attrs.update({k: v for k, v in _common_attrs(st, problem).items()
                      if k not in ("tf",)})
     ds.attrs.update({
-        "success": not checks, "checks": "; ".join(checks) or "ok",
+        "success": int(not checks), "checks": "; ".join(checks) or "ok",
         "iterations": int(sum(r["iterations"] for r in history)),
         "iterations_final_stage": final["iterations"],
         "continuation": "; ".join(f"{r['slack_smoothing']:.3g} m: {r['status']} "
@@ -143,6 +144,7 @@ def time_varying(problem: OptimalDamping, st: Statement, scan: Any, *, h: float,
         "constant_status": scan.status, "constant_simulations": scan.evaluations,
         "nlp_start": t_a, "resimulated_power_W": p_resim,
     })
+    ds.attrs = netcdf_attrs(ds.attrs)
     return ds
 
 
