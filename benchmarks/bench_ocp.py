@@ -68,7 +68,7 @@ def sphere_rows() -> list[dict[str, Any]]:
     period = 2 * np.pi / omega
     system, build_s, _ = _timed(lambda: _sphere_system(period))
     system.model("state_space")
-    print(f"sphere system built in {build_s:.1f} s")
+    print(f"sphere system built in {build_s:.1f} s", flush=True)
     win, dt = (0.0, 2 * period), period / 30
     rows = []
     const, w, c = _timed(lambda: solve(OptimalDamping(system, window=win), dt=dt))
@@ -87,17 +87,18 @@ def sphere_rows() -> list[dict[str, Any]]:
     return rows
 
 
-def two_body_rows() -> list[dict[str, Any]]:
+def two_body_rows(kinds: tuple[str, ...] = ("constant", "time_varying")
+                  ) -> list[dict[str, Any]]:
     from floatsys.models_loader import load_model
     from floatsys.ocp import OptimalDamping, optimise
 
     system, build_s, _ = _timed(lambda: load_model("two_body").build())
     system.model("state_space")
-    print(f"two_body system built in {build_s:.1f} s")
+    print(f"two_body system built in {build_s:.1f} s", flush=True)
     x0 = system.run_defaults.get("x0")
     win = (48.0, 80.0)  # the CLI default: ramp 24 s + 3 periods, then 4 periods of 8 s
     rows = []
-    for kind in ("constant", "time_varying"):
+    for kind in kinds:
         problem = OptimalDamping(system, damper="tether", kind=kind, window=win,
                                  periodic=False, initial_state=x0)
         res, w, c = _timed(lambda p=problem: optimise(p))
@@ -117,7 +118,7 @@ def rm3_rows() -> list[dict[str, Any]]:
         return [{"case": "rm3 constant", "skip": f"skipped: {RM3} not found"}]
     system, build_s, _ = _timed(lambda: load_model("rm3").build(hydro_path=RM3))
     system.model("state_space")
-    print(f"rm3 system built in {build_s:.1f} s")
+    print(f"rm3 system built in {build_s:.1f} s", flush=True)
     period = 8.0
     ramp = float(system.wave.ramp_time)
     problem = OptimalDamping(system, damper="pto", window=(ramp, ramp + 5 * period))
@@ -125,22 +126,27 @@ def rm3_rows() -> list[dict[str, Any]]:
     return [_row("rm3 constant (periodic)", res, w, c)]
 
 
+def _print_row(r: dict[str, Any]) -> None:
+    if "skip" in r:
+        print(f"| {r['case']} | - | - | - | - | {r['skip']} | |", flush=True)
+        return
+    extra = r["extra"]
+    if isinstance(extra, float):
+        extra = f"b = {extra:.6g} N s/m"
+    status = r["status"] + ("" if r["success"] else " (NOT CONVERGED)")
+    print(f"| {r['case']} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['iterations']} | "
+          f"{r['power']:.6g} | {status} | {extra} |", flush=True)
+
+
 def main() -> int:
     warnings.simplefilter("ignore")
-    rows = sphere_rows() + two_body_rows() + rm3_rows()
-    print()
     print("| case | wall s | CPU s | iterations | power W | status | note |")
-    print("|---|---|---|---|---|---|---|")
-    for r in rows:
-        if "skip" in r:
-            print(f"| {r['case']} | - | - | - | - | {r['skip']} | |")
-            continue
-        extra = r["extra"]
-        if isinstance(extra, float):
-            extra = f"b = {extra:.6g} N s/m"
-        status = r["status"] + ("" if r["success"] else " (NOT CONVERGED)")
-        print(f"| {r['case']} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['iterations']} | "
-              f"{r['power']:.6g} | {status} | {extra} |")
+    print("|---|---|---|---|---|---|---|", flush=True)
+    # rows print as they finish; the two-body time-varying row (the longest) comes last
+    for rows in (sphere_rows, rm3_rows, lambda: two_body_rows(("constant",)),
+                 lambda: two_body_rows(("time_varying",))):
+        for r in rows():
+            _print_row(r)
     return 0
 
 

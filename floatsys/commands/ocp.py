@@ -12,6 +12,8 @@ import math
 import sys
 from typing import Any
 
+from floatsys.commands.options import add_model_options, model_build_kwargs
+
 KINDS = ("constant", "time_varying", "reactive")
 #: Default periodic horizon, in wave periods.
 DEFAULT_PERIODS = 5
@@ -34,7 +36,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "optimum with a continuation in the slack smoothing, then re-simulated. Exit codes: "
         f"0 converged, 1 bad input, {EXIT_NOT_CONVERGED} NOT CONVERGED (best point printed).",
     )
-    p.add_argument("model", help="model name (models/<name>.py) or path to a model file")
+    add_model_options(p)
     p.add_argument("--damper", default=None,
                    help="PTO or tether to optimise (default: 'pto', or the only damper)")
     p.add_argument("--kind", choices=KINDS, default="constant",
@@ -58,11 +60,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="reactive: |stroke| <= S_MAX (m)")
     p.add_argument("--transcription",
                    choices=("collocation", "multiple_shooting", "single_shooting"),
-                   default="collocation")
+                   default="collocation",
+                   help="how the ODE becomes the NLP: collocation (default; Gauss-Legendre, "
+                   "A-stable: stiff radiation poles do not limit --dt), multiple_shooting (RK4 "
+                   "per interval, continuity constraints at the nodes) or single_shooting (RK4 "
+                   "chained from the start: the smallest NLP, for damped systems and moderate "
+                   "horizons)")
     p.add_argument("--dt", type=float, default=None,
                    help="NLP interval length (s); default: wave period / 20")
-    p.add_argument("--period", type=float, default=None, help="wave period (s) for the model")
-    p.add_argument("--height", type=float, default=None, help="wave height (m) for the model")
     p.add_argument("--out", metavar="RES.nc", default=None, help="write the result (NetCDF)")
     return p
 
@@ -136,9 +141,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.bounds is not None and args.kind == "reactive":
         raise OCPError("bounds: damping bounds do not apply to --kind reactive")
-    overrides = {k: v for k, v in (("period", args.period), ("height", args.height))
-                 if v is not None}
-    system = load_model(args.model).build(**overrides)
+    module = load_model(args.model)
+    system = module.build(**model_build_kwargs(module.build, args, owner="ocp"))
     model = system.model("state_space")
     names = [s.name for s in model.parameters]
     key = "wave.period" if "wave.period" in names else "wave.Tp"

@@ -24,7 +24,7 @@ import numpy as np
 import scipy.linalg as sla
 import xarray as xr
 
-from floatsys.errors import FitError
+from floatsys.errors import FitError, FloatsysWarning
 
 #: Number of log-spaced frequencies of the passivity check (plus pole frequencies).
 PASSIVITY_GRID_POINTS = 1500
@@ -32,7 +32,7 @@ PASSIVITY_GRID_POINTS = 1500
 PASSIVITY_TOL = 1e-9
 
 
-class PassivityWarning(UserWarning):
+class PassivityWarning(FloatsysWarning):
     """The radiation model is not passive (it can add energy) and was not corrected."""
 
 
@@ -652,7 +652,7 @@ def warn_not_passive(fit: RadiationFit) -> None:
         f"radiation state space is NOT passive: H + H^H has a negative eigenvalue of "
         f"{margin:.3g} relative to its largest at w = {w:.4g} rad/s (it can add energy)",
         PassivityWarning,
-        stacklevel=3,
+        stacklevel=4,  # the caller of fit_radiation (past its one_blas_thread wrapper)
     )
 
 

@@ -12,9 +12,10 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from floatsys import reporting
 from floatsys.errors import FloatsysError, SimulationError, SweepError
+from floatsys.sweeps import connect, power, store, worker
 from floatsys.sweeps import grid as grid_mod
-from floatsys.sweeps import power, store, worker
 
 #: Default local cluster: one single-threaded worker process per core of a 2-core machine
 #: (CasADi integrators hold the GIL, so threads would not run tasks in parallel).
@@ -24,6 +25,7 @@ LOCAL_WORKERS = 2
 #: A task lost with its worker is rescheduled by the scheduler itself
 #: (``distributed.scheduler.allowed-failures``, default 3).
 DEFAULT_RETRIES = 3
+_ADDRESS_PREFIXES = ("tcp://", "tls://", "inproc://", "ws://")
 
 
 def _seeds(seeds: Any) -> list[int]:
@@ -131,6 +133,22 @@ def _schema(model: Any) -> dict[str, tuple[str | None, list[str], str, str]]:
     return schema
 
 
+def _motion_units(ds: xr.Dataset) -> None:
+    """Per-motion unit strings (m or rad by DOF) as the coordinate ``motion_unit``, instead of
+    a prose ``units`` that unit libraries cannot read."""
+    if "motion" not in ds.dims:
+        return
+    from floatsys.conventions import DOF_POSITION_UNITS
+
+    labels = [str(v) for v in ds["motion"].values]
+    ds.coords["motion_unit"] = ("motion", [DOF_POSITION_UNITS[lab.rpartition(".")[2]]
+                                           for lab in labels])
+    for name in ("rms_motion", "max_motion"):
+        if name in ds:
+            ds[name].attrs.pop("units", None)
+            ds[name].attrs["units_by_motion"] = "motion_unit"
+
+
 def _wave_power(ds: xr.Dataset, system: Any, model: Any) -> None:
     """Add ``wave_power`` (W/m) and ``capture_width`` (m) when the sea state is known."""
     from floatsys.waves import IrregularWave, RegularWave
@@ -207,8 +225,10 @@ def _progress(total: int, enabled: bool) -> Any:
 def _check_scheduler(scheduler: Any) -> None:
     if scheduler is None or type(scheduler).__name__ == "Client":
         return
-    if isinstance(scheduler, str) and (scheduler == "serial" or scheduler.startswith(
-            ("tcp://", "tls://", "inproc://", "ws://"))):
+    if isinstance(scheduler, str) and scheduler == "serial":
+        return
+    if isinstance(scheduler, str) and scheduler.startswith(_ADDRESS_PREFIXES):
+        connect.probe_scheduler(scheduler, connect.CONNECT_TIMEOUT)
         return
     raise SweepError(f"scheduler: expected None, 'serial', an address such as tcp://host:8786 "
                      f"or a distributed.Client, got {scheduler!r}")
@@ -240,9 +260,10 @@ class _Runner:
                                  f"tcp://host:8786 or a distributed.Client, got "
                                  f"{self.scheduler!r}")
             try:
-                self.client = Client(self.scheduler, timeout="15s")
-            except (OSError, TimeoutError) as exc:
-                raise SweepError(f"scheduler: cannot connect to {self.scheduler}: {exc}") from exc
+                self.client = Client(self.scheduler, timeout=f"{connect.CONNECT_TIMEOUT:g}s")
+            except Exception as exc:  # whatever the client raised: say so, naming it
+                raise SweepError(f"scheduler: cannot connect to {self.scheduler}: "
+                                 f"{type(exc).__name__}: {exc}") from exc
             self.own_client = True
         elif type(self.scheduler).__name__ == "Client":
             self.client = self.scheduler
@@ -334,7 +355,9 @@ def sweep(
     scheduler
         ``None``: a LocalCluster (2 worker processes, 1 thread each), closed afterwards;
         ``"serial"``: in this process; ``"tcp://host:port"``: an existing Dask scheduler (the
-        model file must exist at the same path on the workers); or a ``distributed.Client``.
+        model file must exist at the same path on the workers), asked for its identity within
+        :data:`floatsys.sweeps.connect.CONNECT_TIMEOUT` (15 s) before any work; or a
+        ``distributed.Client``.
     out
         NetCDF file of the result (written atomically); task records are saved as they finish
         in ``<out>.parts/``.
@@ -402,7 +425,12 @@ def sweep(
         raise SweepError("seeds: a ready System has one wave realisation; pass a model name or "
                          "a builder(seed=...) to sweep seeds")
 
-    probe = worker.get_system(source, seed_list[0])
+    shown: set[tuple[str, str]] = set()  # warnings shown once: main process and workers
+    try:
+        with reporting.capture() as caught:
+            probe = worker.get_system(source, seed_list[0])
+    finally:  # shown even when the build fails: they may say why
+        reporting.replay(caught, shown)
     model = probe.model("state_space" if radiation == "state_space" else "external")
     from floatsys.waves import IrregularWave
 
@@ -436,7 +464,11 @@ def sweep(
         metrics=None if metrics == "default" else metrics,
         solver_options=tuple(sorted((solver_options or {}).items())))
 
-    _dry_run(probe, model, settings)
+    try:
+        with reporting.capture() as caught:
+            _dry_run(probe, model, settings)
+    finally:
+        reporting.replay(caught, shown)
 
     out_path = None if out is None else Path(out)
     manifest = {
@@ -446,19 +478,23 @@ def sweep(
         getattr(metrics, "__qualname__", "callable"), "x0": repr(settings.x0),
         "solver_options": repr(settings.solver_options),
     }
-    records = store.RecordStore(out_path, manifest, resume)
     tasks = grid_mod.make_tasks(g, seed_list, build_of)
+    records = store.RecordStore(out_path, manifest, resume,
+                                tasks={t.key: t.index for t in tasks}, schema=_schema(model))
     pending = [task for task in tasks if not records.done(task.key)]
 
     bar = _progress(len(tasks), progress)
     bar.update(len(tasks) - len(pending))
+    task_warnings: list[dict[str, Any]] = []
     try:
         with _Runner(scheduler, retries) as runner:
             for rec in runner.run(pending, source, settings):
+                task_warnings.extend(rec.pop("warnings", ()))
                 records.add(rec)
                 bar.update(1)
     finally:
         bar.close()
+        reporting.replay(task_warnings, shown)  # after the bar: it is not broken up
 
     grid_attrs = {}
     for key in g:
@@ -480,6 +516,7 @@ def sweep(
     ds = store.assemble(records.records.values(), g, seed_list, _schema(model), grid_attrs,
                         attrs)
     _wave_power(ds, probe, model)
+    _motion_units(ds)
     if out_path is not None:
         store.save_dataset(ds, out_path)
     return ds

@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 
 from floatsys.errors import SweepError
+from floatsys.reporting import capture
+from floatsys.reproducible import one_blas_thread
 from floatsys.sweeps.grid import Task
 
 #: Systems kept per worker (LRU); enough for a few seeds x wave bands, bounded for long sweeps.
@@ -132,6 +134,7 @@ def system_source(system: Any) -> Source:
                   payload=payload)
 
 
+@one_blas_thread
 def get_system(source: Source, seed: int, build: tuple[tuple[str, float], ...] = ()) -> Any:
     """The cached system of (source, seed, build overrides), built on first use."""
     key = (source.token, int(seed), build)
@@ -234,7 +237,25 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
     return out
 
 
+@one_blas_thread
 def run_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
+    """Simulate one task (:func:`simulate_task`) with its warnings captured, not printed.
+
+    Returns
+    -------
+    dict
+        The record of :func:`simulate_task` plus ``warnings``: the task's warnings as plain
+        records (:func:`floatsys.reporting.capture`); the main process shows each distinct
+        one once (:func:`floatsys.reporting.replay`), so workers never print over the
+        progress bar.
+    """
+    with capture() as caught:
+        record = simulate_task(task, source, settings)
+    record["warnings"] = caught
+    return record
+
+
+def simulate_task(task: Task, source: Source, settings: Settings) -> dict[str, Any]:
     """Simulate one task; never raises for a failed simulation (the error is recorded).
 
     Returns
