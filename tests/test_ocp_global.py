@@ -39,6 +39,7 @@ def test_two_body_has_no_periodic_steady_state(two_body) -> None:
     assert "surge" in why and "no restoring force" in why
 
 
+@pytest.mark.slow  # ~90 simulations
 def test_constant_damping_is_the_best_of_a_dense_simulated_scan(two_body) -> None:
     window = (RAMP + PERIOD, RAMP + 3 * PERIOD)
     problem = _problem(two_body, "constant", window)
