@@ -83,7 +83,7 @@ def sphere_rows() -> list[dict[str, Any]]:
     f_max = 0.5 * float(np.abs(free["ocp_force"]).max())
     lim, w, c = _timed(lambda: solve(ReactiveControl(system, window=win, force_limit=f_max),
                                      dt=dt))
-    rows.append(_row(f"sphere reactive |F| <= {f_max:.3g} N", lim, w, c))
+    rows.append(_row(f"sphere reactive, force limit {f_max:.3g} N", lim, w, c))
     return rows
 
 
