@@ -79,6 +79,9 @@ def test_scan_finds_the_higher_of_two_peaks() -> None:
         return 1.0 * np.exp(-((u - 3.0) / 0.5) ** 2) + 1.3 * np.exp(-((u - 4.5) / 0.12) ** 2)
 
     res = bracket_and_refine(power, 1e2, 1e6, per_decade=8)
+    b_fine = np.geomspace(10**4.4, 10**4.6, 200001)
+    p_true = max(power(b) for b in b_fine[::100])
     assert res.converged
     assert res.b_opt == pytest.approx(10**4.5, rel=2e-3)
-    assert res.p_opt == pytest.approx(1.3, rel=1e-6)
+    assert res.p_opt == pytest.approx(p_true, rel=1e-6)
+    assert res.p_opt > power(1e3) * 1.29
