@@ -19,10 +19,12 @@ NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "optimal_tether_d
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "issue 9 not met yet: the time-varying collocation converges (IPOPT Solve_Succeeded in "
-    "every continuation stage, +18 % over the best constant) but re-simulating its b(t) with "
-    "floatsys.simulate gives 7 % less power than the OCP at dt = T/20 (the optimiser exploits "
-    "the discretisation at the line's snaps); the notebook's assert on that check fails"))
+    "issue 9 not met yet (measured at these short settings): the time-varying OCP's last "
+    "continuation stage (1 mm) stops at IPOPT's 400-iteration limit (3740 W vs the best "
+    "constant 3204 W) and re-simulating its b(t) with floatsys.simulate gives 3464 W, 7.4 % "
+    "less than the OCP; with three stages on the same window every stage converged and the gap "
+    "was 7.0 %: at dt = T/20 the optimiser exploits the discretisation at the line's snaps. "
+    "The notebook asserts convergence, so it fails"))
 def test_notebook_runs_with_short_settings(monkeypatch) -> None:
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
