@@ -11,9 +11,9 @@ Tolerance basis, two comparisons per case:
   the transcription and IPOPT errors remain: periodic Legendre collocation, d = 3, 20 intervals
   per period, (w h)^6 = (pi / 10)^6 ~ 1e-3 before its small error constant (measured ~5e-8);
   1e-5 is asserted;
-- against the hydro data themselves: the fit's impedance error adds; with fit tolerance
-  1 - R^2 <= 1e-5 (order 6) it is <= 0.14 % in B at these frequencies and the issue's 0.5 % is
-  asserted (measured <= 0.06 % in b_opt).
+- against the hydro data themselves: the fit's impedance error adds; with the default fit
+  (largest in-band error of B and A 1 %, order 5) it is <= 0.12 % of the peak B in the band
+  and the issue's 0.5 % is asserted.
 """
 
 from __future__ import annotations
@@ -27,6 +27,9 @@ from tests.conftest import OES_SPHERE_OUT, shared_file
 
 MASS = 261.8e3
 AMPLITUDE = 1.0
+#: Linear theory is checked against itself: a 2 m wave of 2.5 s is steeper than breaking, which
+#: the system rightly warns about, and which does not matter to the RAO identity.
+pytestmark = pytest.mark.filterwarnings("ignore::floatsys.wave_checks.WaveWarning")
 #: on the data's 0.05 rad/s grid, close to the OES Task 10 regular-wave periods (3 .. 10.5 s)
 OMEGAS = (0.6, 0.8, 1.05, 1.25, 1.6, 2.1)
 
@@ -38,7 +41,7 @@ def sphere():
     hydro = fs.read_hydro(shared_file(OES_SPHERE_OUT), rho=1000.0)
     name = str(hydro["body"].values[0])
     label = f"{name}.heave"
-    fit = fs.fit_radiation(hydro, dofs=[label], tolerance=1e-5, max_order=12)
+    fit = fs.fit_radiation(hydro, dofs=[label])
     return hydro, name, label, fit
 
 

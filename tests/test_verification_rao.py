@@ -19,10 +19,13 @@ direct convolution (RK4 + trapezoid, dt = T / 100, at most 0.04 s for the buoy).
 no drag, no tether.
 
 Tolerances (complex amplitude, so phase is included: ``|X_sim - X_fd| / |X_fd|``):
-- against the hydro data's RAO: the issue's 0.5 %. Error budget: the state-space fit
-  (1 - R^2 <= 1e-5 per pair, max order 12) changes A(w), B(w) by <= 0.2 % of the impedance near
-  resonance; the convolution's trapezoid error is O((w dt)^2 / 12) ~ 3e-4 and the IRF transform
-  (tail treatment) adds ~1e-4.
+- against the hydro data's RAO: the issue's 0.5 %, and 0.2 % for the sphere's state-space path
+  (``SPHERE_SS_TOL``), which the data allow. Error budget: the default state-space fit (largest
+  in-band error of B and A 1 % per pair) keeps the fitted model's RAO within 0.03 % (sphere
+  heave), 0.13 % (sphere surge/heave/pitch) and 0.37 % (buoy pitch) of the data's
+  (``FrequencyDomainModel.from_system(..., radiation="fit")`` vs ``"data"``, at the test
+  frequencies); the convolution's trapezoid error is O((w dt)^2 / 12) ~ 3e-4 and the IRF
+  transform (tail treatment) adds ~1e-4.
 - state space against its own fit's RAO (``radiation="fit"``), which leaves only the integrator
   (rtol 1e-6) and the transient left after 25 periods beyond a 5-period ramp: 2e-4.
 Amplitudes by least squares over the last 3 whole periods (mean fitted; surge with a drift).
@@ -44,11 +47,16 @@ pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
 
 MASS = 261.8e3  # kg, OES Task 10
 AMPLITUDE = 1.0  # m
+#: Linear theory is checked against itself: a 2 m wave of 2.5 s is steeper than breaking, which
+#: the system rightly warns about, and which does not matter to the RAO identity.
+pytestmark = pytest.mark.filterwarnings("ignore::floatsys.wave_checks.WaveWarning")
 N_PERIODS = 30
 RAMP_PERIODS = 5
 STEPS_PER_PERIOD = 100
 FIT_PERIODS = 3
 RAO_TOL = 5e-3
+#: the sphere's state space against the data's RAO (fit error <= 0.13 % + integrator 2e-4)
+SPHERE_SS_TOL = 2e-3
 FIT_TOL = 2e-4
 HEAVE_OMEGAS = (0.6, 0.8, 1.0, 1.2, 1.35, 1.45, 1.6, 1.9, 2.4)
 COUPLED_OMEGAS = (0.4, 0.7, 1.0, 1.2, 1.3, 1.45, 1.7, 2.5)
@@ -76,15 +84,14 @@ def hydro():
 def heave_fit(hydro):
     import floatsys
 
-    return floatsys.fit_radiation(hydro, dofs=["sphere.heave"], tolerance=1e-5, max_order=12)
+    return floatsys.fit_radiation(hydro, dofs=["sphere.heave"])
 
 
 @pytest.fixture(scope="module")
 def coupled_fit(hydro):
     import floatsys
 
-    return floatsys.fit_radiation(hydro, dofs=[f"sphere.{d}" for d in COUPLED_DOFS],
-                                  tolerance=1e-5, max_order=12)
+    return floatsys.fit_radiation(hydro, dofs=[f"sphere.{d}" for d in COUPLED_DOFS])
 
 
 def _system(hydro, fit, omega: float, dofs: tuple[str, ...]):
@@ -150,11 +157,14 @@ def _rel(x: np.ndarray, ref: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------ the example buoy (Capytaine)
 #: The reference buoy (models/single_body.py) without its drag and wind (linear case), on the
-#: project's own Capytaine data; wave towards -x as the reference. Amplitude 5 cm: the weight
+#: project's own Capytaine data; wave towards -x as the reference. Amplitude 3 cm: the weight
 #: acts at the CG 0.38 m below the reference point and turns with the body (sin, not theta),
 #: so the pitch response (up to 0.9 rad/m here) must stay small for the linear truth to hold:
-#: theta <= 0.05 rad gives theta^2 / 6 < 5e-4.
-BUOY_AMPLITUDE = 0.05
+#: the cubic term moves the fundamental by theta^2 / 8, which at 5 cm (theta = 0.043 rad at
+#: 3.5 rad/s) was 2.1e-4 in surge against the state space's own fit, above FIT_TOL (measured;
+#: 4.7e-5 at 2.5 cm). Much smaller waves meet the integrator's absolute tolerance instead
+#: (heave 8e-5 at 5 cm, 1.4e-4 at 2.5 cm).
+BUOY_AMPLITUDE = 0.03
 #: nominal frequencies (heave w_n 3.17, pitch 3.70 rad/s), each moved to the nearest data
 #: frequency so that the data truth needs no interpolation (the grid is 0.056 rad/s here and
 #: linear interpolation of A, B near resonance would itself be a ~3e-4 effect)
@@ -169,6 +179,10 @@ BUOY_KERNEL = 20.0
 #: trapezoid's error grows as (w_K dt)^2 whatever the wave period (measured at T = 7.8 s:
 #: 4.6e-3 in surge at dt = T / 100 = 0.078 s, 6.6e-4 at 0.04 s)
 BUOY_DT_MAX = 0.04
+#: the buoy's state space against its own fit's RAO: integrator and transient only, as the
+#: sphere (the 2.05e-4 once measured in surge at 3.5 rad/s was the pitch nonlinearity of a 5 cm
+#: wave, see BUOY_AMPLITUDE)
+BUOY_FIT_TOL = FIT_TOL
 
 
 @pytest.fixture(scope="module")
@@ -185,7 +199,7 @@ def buoy():
         body = dataclasses.replace(single.buoy_body(data), drag_coefficient=(0.0, 0.0, 0.0),
                                    wind_drag_coefficient=(0.0, 0.0, 0.0))
         labels = [f"{body.hydro_body}.{d}" for d in body.active_dofs]
-        fit = floatsys.fit_radiation(data, dofs=labels, tolerance=1e-5, max_order=12)
+        fit = floatsys.fit_radiation(data, dofs=labels)
     return single, data, body, fit
 
 
@@ -215,7 +229,7 @@ def compare_buoy(buoy, omega: float) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("omega", HEAVE_OMEGAS)
 def test_sphere_heave_steady_state_equals_the_rao(hydro, heave_fit, omega):
     r = compare(hydro, heave_fit, omega, ("heave",))
-    assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
+    assert _rel(r["state_space"], r["truth"]).max() < SPHERE_SS_TOL, r
     assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
 
@@ -243,7 +257,7 @@ def test_the_heave_frequencies_span_the_resonance(hydro, heave_fit):
 @pytest.mark.parametrize("omega", COUPLED_OMEGAS)
 def test_sphere_surge_heave_pitch_steady_state_equals_the_rao(hydro, coupled_fit, omega):
     r = compare(hydro, coupled_fit, omega, COUPLED_DOFS)
-    assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
+    assert _rel(r["state_space"], r["truth"]).max() < SPHERE_SS_TOL, r
     assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
 
@@ -279,7 +293,7 @@ def test_buoy_surge_heave_pitch_steady_state_equals_the_rao(buoy, omega):
     r = compare_buoy(buoy, omega)
     assert _rel(r["state_space"], r["truth"]).max() < RAO_TOL, r
     assert _rel(r["convolution"], r["truth"]).max() < RAO_TOL, r
-    assert _rel(r["state_space"], r["fit"]).max() < FIT_TOL, r
+    assert _rel(r["state_space"], r["fit"]).max() < BUOY_FIT_TOL, r
     # the linear regime: pitch stays below 0.05 rad
     assert abs(r["truth"][2]) < 0.05
 
@@ -296,8 +310,7 @@ def _print_table() -> None:  # pragma: no cover
     print(f"{'case':18s} {'T s':>6s} {'DOF':6s} {'|X| FD':>9s} {'|X| SS':>9s} {'|X| conv':>9s} "
           f"{'err SS':>8s} {'err conv':>8s}")
     for name, dofs, omegas in cases:
-        fit = floatsys.fit_radiation(data, dofs=[f"sphere.{d}" for d in dofs], tolerance=1e-5,
-                                     max_order=12)
+        fit = floatsys.fit_radiation(data, dofs=[f"sphere.{d}" for d in dofs])
         for omega in omegas:
             r = compare(data, fit, omega, dofs)
             for i, dof in enumerate(dofs):
@@ -316,8 +329,7 @@ def _print_table() -> None:  # pragma: no cover
         body = dataclasses.replace(single.buoy_body(data), drag_coefficient=(0.0, 0.0, 0.0),
                                    wind_drag_coefficient=(0.0, 0.0, 0.0))
         fit = floatsys.fit_radiation(data, dofs=[f"{body.hydro_body}.{d}"
-                                                 for d in body.active_dofs],
-                                     tolerance=1e-5, max_order=12)
+                                                 for d in body.active_dofs])
     grid = data["omega"].values
     for nominal in BUOY_OMEGAS:
         omega = float(grid[np.argmin(np.abs(grid - nominal))])

@@ -9,6 +9,7 @@ from typing import Any
 
 from floatsys.commands.options import add_model_options, model_build_kwargs
 from floatsys.errors import FMUError
+from floatsys.preflight import check_outputs
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -41,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.fmu.validate import fmutool_available, validate
     from floatsys.models_loader import load_model
 
+    check_outputs("fmu", out=args.out, build_dir=args.build_dir)
     module = load_model(args.model)
     system = module.build(**model_build_kwargs(module.build, args, owner="fmu"))
     t0 = time.perf_counter()

@@ -13,6 +13,7 @@ import sys
 from typing import Any
 
 from floatsys.commands.options import add_model_options, model_build_kwargs
+from floatsys.preflight import check_outputs
 
 KINDS = ("constant", "time_varying", "reactive")
 #: Default periodic horizon, in wave periods.
@@ -141,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.bounds is not None and args.kind == "reactive":
         raise OCPError("bounds: damping bounds do not apply to --kind reactive")
+    check_outputs("ocp", out=args.out)
     module = load_model(args.model)
     system = module.build(**model_build_kwargs(module.build, args, owner="ocp"))
     model = system.model("state_space")

@@ -12,6 +12,7 @@ import numpy as np
 from floatsys.commands import options
 from floatsys.commands.options import add_model_options, add_run_options, model_build_kwargs
 from floatsys.errors import ModelError
+from floatsys.preflight import check_outputs
 
 DEFAULT_MODEL = "two_body"
 #: Runs longer than this many output steps show a progress bar.
@@ -67,10 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from floatsys.simulation import simulate
 
     wall0 = time.perf_counter()
-    for flag, target in (("--out", args.out), ("--plot", args.plot)):
-        if target is not None and not Path(target).parent.is_dir():
-            raise ModelError(f"{flag} {target}: {Path(target).parent} is not a directory",
-                             owner="run", field=flag.lstrip("-"))
+    check_outputs("run", out=args.out, plot=args.plot)
     module = load_model(args.model)
     system = module.build(**model_build_kwargs(module.build, args, owner="run", run_options=True))
     run_defaults = getattr(module, "RUN_DEFAULTS", {})

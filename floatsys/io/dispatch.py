@@ -9,7 +9,8 @@ from typing import Any
 
 import xarray as xr
 
-from floatsys.errors import HydroFileError, MissingHydroFileError
+from floatsys.errors import HydroFileError, MissingHydroFileError, ModelError
+from floatsys.validation import number
 
 #: Endings of the files of a WAMIT numeric set.
 WAMIT_NUMERIC_SUFFIXES = (".1", ".3", ".3fk", ".3sc", ".hst")
@@ -51,6 +52,8 @@ def read_hydro(
         Neither the file nor the caller gives rho.
     HydroFileError
         Unknown format, truncated or corrupted file; the message names file, line and field.
+    ModelError
+        ``rho`` or ``g`` not a positive finite number (a bool is not a number).
 
     Warns
     -----
@@ -58,6 +61,9 @@ def read_hydro(
         At most one per call: every data problem of the file in one line (its ``details``
         hold the full notes; ``floatsys hydro FILE`` lists them).
     """
+    for key, value in (("rho", rho), ("g", g)):
+        if value is not None and not number("read_hydro", key, value) > 0:
+            raise ModelError(f"must be positive, got {value!r}", owner="read_hydro", field=key)
     p = Path(path)
     ds = None
     try:

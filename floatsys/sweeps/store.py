@@ -28,6 +28,7 @@ import numpy as np
 import xarray as xr
 
 from floatsys.errors import FloatsysWarning, SweepError
+from floatsys.preflight import honour_umask
 
 #: Schema of the metrics: name -> (extra dimension or None, its labels, unit, description).
 Schema = Mapping[str, tuple[str | None, list[str], str, str]]
@@ -42,6 +43,7 @@ class SweepWarning(FloatsysWarning):
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    honour_umask(fd)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)

@@ -194,6 +194,28 @@ def _trapezoid_mean(values: np.ndarray, t: np.ndarray, win: np.ndarray) -> float
     return float(np.trapezoid(values[win], tw) / (tw[-1] - tw[0]))
 
 
+def _damper_power_from_tension(ds: Any, model: Any, parameters: Mapping[str, float],
+                               win: np.ndarray) -> list[float]:
+    """Mean damper power per tether (W) from tension and elongation (no damper output)."""
+    tension = ds["tether_tension"].values
+    elong = ds["tether_elongation"].values
+    damper = []
+    for j, name in enumerate(ds["tether"].values):
+        c = _param(model, parameters, f"{name}.damping")
+        k = _param(model, parameters, f"{name}.stiffness")
+        if c is None or k is None:
+            damper.append(math.nan)  # tabulated laws: no linear damper to evaluate
+            continue
+        if c <= 0.0:
+            damper.append(0.0)
+            continue
+        # taut (e > 0), tension = k e + c rate up to the slack smoothing, so the damper force
+        # is T - k e and its power (T - k e)^2 / c; slack, the damper does no work
+        force = (tension[:, j] - k * elong[:, j]) * (elong[:, j] > 0)
+        damper.append(float(np.mean((force**2 / c)[win])))
+    return damper
+
+
 def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transient: float
                     ) -> dict[str, Any]:
     """The standard sweep metrics of one run, over ``time >= transient``.
@@ -213,11 +235,13 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
         total += float(pto.sum())
     if "tether_tension" in ds:
         tension = ds["tether_tension"].values
-        # the ONE damper-power definition (floatsys.ocp.power): the system's
-        # <tether>.damper_power output, trapezoidal mean over the window
-        damper = [_trapezoid_mean(ds["tether_damper_power"].values[:, j], t, win)
-                  if "tether_damper_power" in ds else math.nan
-                  for j in range(tension.shape[1])]
+        if "tether_damper_power" in ds:
+            # the ONE damper-power definition (floatsys.ocp.power): the system's
+            # <tether>.damper_power output, trapezoidal mean over the window
+            damper = [_trapezoid_mean(ds["tether_damper_power"].values[:, j], t, win)
+                      for j in range(tension.shape[1])]
+        else:
+            damper = _damper_power_from_tension(ds, model, parameters, win)
         out["tether_damper_power"] = damper
         out["max_tension"] = tension[win].max(axis=0).tolist()
         total += float(np.nansum(damper))
