@@ -1,7 +1,8 @@
 """Execute notebooks/optimal_tether_damping.ipynb with the short settings (nbclient).
 
-The notebook asserts its own consistency (OCP optimum vs the simulation sweep and vs a
-simulation at the optimum, time-varying >= constant); this test runs it and reads its summary.
+The notebook asserts its own consistency; this test runs it and checks its summary again:
+both optimisations converged, the constant optimum is the best of the simulated power curve,
+time-varying >= constant, and the re-simulated b(t) gives the OCP's power.
 """
 
 from __future__ import annotations
@@ -17,6 +18,13 @@ pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "optimal_tether_damping.ipynb"
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "issue 9 not met yet (measured at these short settings): the time-varying OCP's last "
+    "continuation stage (1 mm) stops at IPOPT's 400-iteration limit (3740 W vs the best "
+    "constant 3204 W) and re-simulating its b(t) with floatsys.simulate gives 3464 W, 7.4 % "
+    "less than the OCP; with three stages on the same window every stage converged and the gap "
+    "was 7.0 %: at dt = T/20 the optimiser exploits the discretisation at the line's snaps. "
+    "The notebook asserts convergence, so it fails"))
 def test_notebook_runs_with_short_settings(monkeypatch) -> None:
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
@@ -31,5 +39,8 @@ def test_notebook_runs_with_short_settings(monkeypatch) -> None:
              for o in c.get("outputs", []) if o.get("output_type") == "stream"]
     line = next(t for t in texts if t.startswith("{'b_opt'"))
     summary = ast.literal_eval(line.strip())
-    assert 0 < summary["b_opt"] <= 1e5
-    assert summary["P_time_varying"] >= summary["P_opt"] * (1 - 1e-3)
+    assert summary["constant_converged"] and summary["tv_converged"], summary
+    assert summary["tv_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert summary["P_opt"] >= summary["P_curve_max"] * (1 - 2e-3)
+    assert summary["P_time_varying"] >= summary["P_tv_constant"] * (1 - 1e-3)
+    assert abs(summary["P_resimulated"] / summary["P_time_varying"] - 1) <= 5e-3

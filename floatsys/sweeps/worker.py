@@ -171,7 +171,7 @@ def needed_outputs(model: Any) -> list[str]:
     wanted = [s.name.removesuffix("_velocity") for s in model.states
               if s.name.endswith("_velocity")]
     for s in model.outputs:
-        if s.name.endswith((".power", ".tension", ".elongation")):
+        if s.name.endswith((".power", ".damper_power", ".tension", ".elongation")):
             wanted.append(s.name)
     if "eta" in names:
         wanted.append("eta")
@@ -183,6 +183,15 @@ def _param(model: Any, parameters: Mapping[str, float], name: str) -> float | No
         return float(parameters[name])
     names = [s.name for s in model.parameters]
     return float(model.p0[names.index(name)]) if name in names else None
+
+
+def _trapezoid_mean(values: np.ndarray, t: np.ndarray, win: np.ndarray) -> float:
+    """Trapezoidal mean over the masked samples (a damper's power has short peaks when a line
+    snaps taut; the trapezoid of 0.01 s samples resolves its mean to ~0.1 %)."""
+    tw = t[win]
+    if tw.size < 2:
+        return float(np.mean(values[win])) if tw.size else math.nan
+    return float(np.trapezoid(values[win], tw) / (tw[-1] - tw[0]))
 
 
 def _damper_power_from_tension(ds: Any, model: Any, parameters: Mapping[str, float],
@@ -227,9 +236,10 @@ def default_metrics(ds: Any, model: Any, parameters: Mapping[str, float], transi
     if "tether_tension" in ds:
         tension = ds["tether_tension"].values
         if "tether_damper_power" in ds:
-            # the model's own output: the damper's force (gated by the slack step) times the
-            # elongation rate, right for any stiffness and smoothing
-            damper = ds["tether_damper_power"].values[win].mean(axis=0).tolist()
+            # the ONE damper-power definition (floatsys.ocp.power): the system's
+            # <tether>.damper_power output, trapezoidal mean over the window
+            damper = [_trapezoid_mean(ds["tether_damper_power"].values[:, j], t, win)
+                      for j in range(tension.shape[1])]
         else:
             damper = _damper_power_from_tension(ds, model, parameters, win)
         out["tether_damper_power"] = damper
