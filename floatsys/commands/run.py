@@ -49,7 +49,9 @@ def summary(ds: Any, wall: float) -> str:
     if "tether_tension" in ds:
         for tet in ds["tether"].values:
             tens = ds["tether_tension"].sel(tether=tet).values
-            lines.append(f"  {tet}: max tension = {tens.max():.4g} N, min = {tens.min():.4g} N")
+            # + 0.0 prints a slack line's exact zero as 0, not -0
+            lines.append(f"  {tet}: max tension = {tens.max() + 0.0:.4g} N, "
+                         f"min = {tens.min() + 0.0:.4g} N")
     if "pto_power" in ds:
         half = ds["time"].values >= 0.5 * float(ds["time"][-1])
         for pto in ds["pto"].values:
