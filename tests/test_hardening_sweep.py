@@ -138,6 +138,19 @@ def test_a_server_that_is_not_a_scheduler_is_refused(model, mode, text, monkeypa
     assert address in str(exc) and text in str(exc), str(exc)
 
 
+def test_a_cluster_sweep_without_dask_is_a_clear_error_before_any_work(model, monkeypatch):
+    """`pip install -e .` has no Dask (the `sweep` extra): the default local cluster is
+    refused at once, naming the extra and the serial option; serial sweeps still run."""
+    import sys
+
+    import floatsys.sweeps.core as core
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    monkeypatch.setattr(core.grid_mod, "make_tasks", lambda *a, **k: pytest.fail("work began"))
+    with pytest.raises(SweepError, match=r"floatsys\[sweep\].*--scheduler serial"):
+        floatsys.sweep(model, GRID, **{**RUN, "scheduler": None})
+
+
 def test_an_unused_port_is_refused_after_the_timeout(model, monkeypatch):
     monkeypatch.setattr(connect, "CONNECT_TIMEOUT", TIMEOUT)
     s = socket.socket()

@@ -234,6 +234,17 @@ def _check_scheduler(scheduler: Any) -> None:
                      f"or a distributed.Client, got {scheduler!r}")
 
 
+def _require_distributed() -> None:
+    """Refuse, before any work, a cluster sweep without Dask installed (an optional extra)."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError as exc:
+        raise SweepError("a sweep on a Dask cluster needs dask.distributed: pip install "
+                         "'floatsys[sweep]' (from a clone: pip install -e '.[sweep]'), or run "
+                         "the tasks one after another (--scheduler serial, "
+                         f"scheduler='serial'); {exc}") from None
+
+
 class _Runner:
     """Runs tasks serially or on Dask; yields records as they finish."""
 
@@ -399,6 +410,8 @@ def sweep(
     from floatsys.models_loader import run_settings
     from floatsys.simulation import RADIATION_METHODS, SOLVERS, grid_steps
 
+    if not (isinstance(scheduler, str) and scheduler == "serial"):
+        _require_distributed()
     n_steps, dt = grid_steps(tf, dt)  # no grid allocated: each task's simulate checks its size
     tf = n_steps * dt
     g = grid_mod.normalise_grid(grid)
