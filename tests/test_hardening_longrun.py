@@ -70,12 +70,20 @@ def test_three_hour_irregular_sea_runs_in_flat_memory():
     must_hold = (2 * n + 2 * n) * 8 + ds.nbytes
     assert peak < 1.5 * must_hold + 1e6, (peak, must_hold)
     del ds
-    rss_after_first = _rss_mb()
-    ds = simulate(system, tf=THREE_HOURS, **kw)
-    growth = _rss_mb() - rss_after_first
-    # the second run reuses the first run's memory: a leak of a result copy per run (3.5 MB)
-    # or of 64 bytes per step would show
-    assert growth < ds.nbytes / 1e6, f"RSS grew {growth:.1f} MB on an identical second run"
+    # one more identical run outside tracemalloc first: inside a long pytest session the
+    # allocator's arenas can still grow once here (measured: 18 MB once in the full suite, 0 in
+    # a fresh process); what must not happen is growth on every run
+    simulate(system, tf=THREE_HOURS, **kw)
+    growth = []
+    for _ in range(2):
+        rss_before = _rss_mb()
+        ds = simulate(system, tf=THREE_HOURS, **kw)
+        growth.append(_rss_mb() - rss_before)
+        nbytes = ds.nbytes
+        del ds
+    # each run reuses the previous run's memory: a leak of a result copy per run (3.5 MB) or of
+    # 64 bytes per step would show in both runs
+    assert min(growth) < nbytes / 1e6, f"RSS grew {growth} MB on identical runs"
 
 
 def _results(n: int = 2000) -> xr.Dataset:

@@ -106,7 +106,7 @@ def test_rigid_line_in_a_run_keeps_the_plate_on_the_line():
 
 def test_sweep_over_stiffness_reports_the_damper_power_of_the_line():
     """A sweep over ``tether.stiffness`` in the example wave: the damper power of each cell is
-    c <e_dot^2> over the taut time (from the run's own elongation rate), not the smoothing's
+    the damper's force (T - k e while taut) times the elongation rate, not the smoothing's
     artefact (the old law reported 645 W for k = 1e8 N/m, a line that barely stretches, and
     0 W beyond). A near-rigid Kelvin-Voigt line dissipates almost nothing: c (T_dot / k)^2."""
     import floatsys
@@ -119,14 +119,23 @@ def test_sweep_over_stiffness_reports_the_damper_power_of_the_line():
         sw = floatsys.sweep(system, {"tether.stiffness": stiff}, tf=10.0, dt=0.05,
                             transient=4.0, scheduler="serial", progress=False)
         runs = [simulate(system, tf=10.0, dt=0.05, parameters={"tether.stiffness": k},
-                         outputs=["tether.elongation", "tether.elongation_rate"]) for k in stiff]
+                         outputs=["tether.tension", "tether.elongation",
+                                  "tether.elongation_rate"]) for k in stiff]
     assert list(sw["status"].values.ravel()) == ["ok", "ok"]
     power = sw["tether_damper_power"].values.reshape(len(stiff))
-    for k, ds, got in zip(stiff, runs, power, strict=True):
+    # the independent formula from sampled outputs only where the output step resolves the
+    # line's motion: the 1e8 N/m line chatters far faster than dt = 0.05 s, so a product of its
+    # samples means nothing; for it the physics bounds below hold
+    for k, ds, got in zip(stiff[:1], runs[:1], power[:1], strict=True):
         late = ds["time"].values >= 4.0 - 1e-9
+        t = ds["time"].values[late]
+        tension = ds["tether_tension"].values[late, 0]
         e = ds["tether_elongation"].values[late, 0]
         rate = ds["tether_elongation_rate"].values[late, 0]
-        expected = two.TETHER_DAMPING * np.mean(rate**2 * (e > 0))
+        # the damper's force is what the line carries beyond its spring (T - k e while taut,
+        # nothing while slack, also when the tension is clipped to 0 on a fast retraction)
+        damper_power = (tension - k * e) * rate * (e > 0)
+        expected = np.trapezoid(damper_power, t) / (t[-1] - t[0])
         assert got == pytest.approx(expected, rel=0.02), f"k = {k:g} N/m"
     assert power[0] > 100.0  # the example's soft line works its damper
-    assert power[1] < 1e-2 * power[0]  # the stiff one barely moves it
+    assert 0.0 <= power[1] < 1e-2 * power[0]  # the stiff one barely moves it, never feeds it
