@@ -24,6 +24,8 @@ from floatsys.io import read_hydro
 from floatsys.io.capytaine import read_capytaine_nc
 from floatsys.io.wamit_writer import write_wamit_numeric
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 #: The Capytaine runs need the ``bem`` extra (not in ``test``: Capytaine 3.0 pins pandas < 3).
 _no_capytaine = pytest.mark.skipif(
     find_spec("capytaine") is None,

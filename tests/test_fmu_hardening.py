@@ -20,6 +20,8 @@ from fmu_doubles import HeaveBuoy
 
 from floatsys.fmu.export import export_fmu
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 DRIVER = Path(__file__).with_name("fmu_misuse_driver.py")
 VERSIONS = ["2.0", "3.0"]
 

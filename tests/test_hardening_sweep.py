@@ -24,6 +24,8 @@ import floatsys
 from floatsys.errors import SweepError
 from floatsys.sweeps import connect, store
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 distributed = pytest.importorskip("distributed")
 
 #: heave cylinder in a regular wave, driven by drag, PTO to ground: builds and runs in ms

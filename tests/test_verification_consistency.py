@@ -30,6 +30,8 @@ import pytest
 from floatsys.frequency_domain import FrequencyDomainModel, harmonic_fit
 from tests.conftest import OES_SPHERE_OUT, shared_file
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 MASS = 261.8e3
 DOFS = ("surge", "heave", "pitch")
 INERTIA = 2.6e6

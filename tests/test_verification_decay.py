@@ -22,6 +22,8 @@ import pytest
 from floatsys.frequency_domain import FrequencyDomainModel
 from tests.conftest import OES_SPHERE_OUT, shared_file
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 DECAY_REF = "HydroChrono/demos/sphere/postprocessing/sphere_decay_ref_data.txt"
 DECAY_HC = "HydroChrono/demos/sphere/postprocessing/sphere_decay_hc_data.txt"
 MASS = 261.8e3

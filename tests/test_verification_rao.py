@@ -43,13 +43,13 @@ import pytest
 from floatsys.frequency_domain import FrequencyDomainModel, harmonic_fit
 from tests.conftest import OES_SPHERE_OUT, shared_file
 
-pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
-
+#: Not in the fast tier (-m "not slow"). Linear theory is checked against itself: a 2 m wave
+#: of 2.5 s is steeper than breaking, which the system rightly warns about, and which does not
+#: matter to the RAO identity.
+pytestmark = [pytest.mark.slow,
+              pytest.mark.filterwarnings("ignore::floatsys.wave_checks.WaveWarning")]
 MASS = 261.8e3  # kg, OES Task 10
 AMPLITUDE = 1.0  # m
-#: Linear theory is checked against itself: a 2 m wave of 2.5 s is steeper than breaking, which
-#: the system rightly warns about, and which does not matter to the RAO identity.
-pytestmark = pytest.mark.filterwarnings("ignore::floatsys.wave_checks.WaveWarning")
 N_PERIODS = 30
 RAMP_PERIODS = 5
 STEPS_PER_PERIOD = 100

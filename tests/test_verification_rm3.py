@@ -32,6 +32,8 @@ import pytest
 from floatsys.frequency_domain import FrequencyDomainModel, harmonic_fit
 from tests.conftest import RM3_OUT, shared_file
 
+pytestmark = pytest.mark.slow  # not in the fast tier (-m "not slow")
+
 REGRESSION = "WEC-Sim/tests/RegressionTests/RegularWaves/{0}/{0}_org.mat"
 VARIANTS = ("regular", "regularCIC", "regularSS")
 #: README 3.2: float and spar amplitudes after the ramp (half peak-to-peak), 4 decimals
